@@ -1,0 +1,46 @@
+"""rfel_pin: robust feedback-error learning (RFEL) control of any URDF robot arm.
+
+The controller of the paper is a PD loop whose torque trains an online-learned model of the
+robot's dynamics, plus a robust term with a self-tuning bound (Theorem 1).  Pinocchio gives
+``M``, ``C``, ``g`` and the joint-torque regressor of any URDF, which serves as the basis.
+"""
+
+from .bases import Basis, PinocchioBasis, Table1Basis
+from .exceptions import (
+    FloatingBaseError,
+    FrameNotFound,
+    InvalidGain,
+    InvalidInput,
+    MissingDependency,
+    RfelError,
+    RobotFileNotFound,
+    RobotLoadError,
+    SimulationDiverged,
+    UnknownRobot,
+    UnreachableTrajectory,
+)
+from .loading import list_robots, load_robot
+from .robot import Robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Basis",
+    "FloatingBaseError",
+    "FrameNotFound",
+    "InvalidGain",
+    "InvalidInput",
+    "MissingDependency",
+    "PinocchioBasis",
+    "RfelError",
+    "Robot",
+    "RobotFileNotFound",
+    "RobotLoadError",
+    "SimulationDiverged",
+    "Table1Basis",
+    "UnknownRobot",
+    "UnreachableTrajectory",
+    "__version__",
+    "list_robots",
+    "load_robot",
+]

@@ -1,0 +1,108 @@
+"""Input checks used at the public boundary of the library.
+
+Each helper returns a clean ``float64`` array (or float) or raises a typed
+:mod:`rfel_pin.exceptions` error whose message names the argument, what it received and what
+is valid.  Internal hot paths never call these: validation happens once, where user data
+enters.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .exceptions import InvalidGain, InvalidInput, NonFiniteInput, ShapeError
+
+FloatArray = NDArray[np.float64]
+
+
+def vector(name: str, value: Any, size: int) -> FloatArray:
+    """Return ``value`` as a finite float vector of length ``size``.
+
+    Raises:
+        ShapeError: if it is not 1-D of length ``size``.
+        NonFiniteInput: if it contains NaN or infinity.
+        InvalidInput: if it is not numeric.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(
+            f"{name} must be a numeric vector of length {size}; got {value!r}"
+        ) from exc
+    if arr.shape != (size,):
+        raise ShapeError(f"{name} must have shape ({size},); got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        bad = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise NonFiniteInput(f"{name} must be finite; entry {bad} is {arr[bad]}")
+    return arr
+
+
+def check_vectors_fast(items: tuple[tuple[str, Any, int], ...]) -> None:
+    """Cheap check of several vectors: shapes by attribute, finiteness by one dot product each.
+
+    This is the per-step check of :meth:`Controller.step`; it falls back to :func:`vector` to
+    build a precise message only when something is wrong.
+    """
+    for name, value, size in items:
+        shape = getattr(value, "shape", None)
+        if shape != (size,) or getattr(value, "dtype", None) != np.float64:
+            vector(name, value, size)  # raises with a precise message if really wrong
+            continue
+        if not math.isfinite(value @ value):
+            if not np.isfinite(value).all():
+                vector(name, value, size)
+
+
+def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """Return ``value`` as a positive (or, with ``allow_zero``, non-negative) finite float."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(f"{name} must be a number; got {value!r}") from exc
+    if not math.isfinite(x):
+        raise NonFiniteInput(f"{name} must be finite; got {x}")
+    if x < 0 or (x == 0 and not allow_zero):
+        valid = ">= 0" if allow_zero else "> 0"
+        raise InvalidInput(f"{name} must be {valid}; got {x}")
+    return x
+
+
+def gain_matrix(name: str, value: Any, n: int, *, allow_zero: bool = False) -> FloatArray:
+    """Return an ``n x n`` symmetric positive-definite gain.
+
+    A scalar broadcasts to ``value * I``, a length-``n`` vector to ``diag(value)``, an
+    ``n x n`` matrix must be symmetric positive definite (semi-definite with ``allow_zero``).
+
+    Raises:
+        InvalidGain: if the value is not positive (definite) or has a wrong shape.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidGain(f"gain {name} must be numeric; got {value!r}") from exc
+    if not np.isfinite(arr).all():
+        raise InvalidGain(f"gain {name} must be finite; got {value!r}")
+    if arr.ndim == 0:
+        mat = float(arr) * np.eye(n)
+    elif arr.shape == (n,):
+        mat = np.diag(arr)
+    elif arr.shape == (n, n):
+        if not np.allclose(arr, arr.T, rtol=1e-10, atol=1e-12):
+            raise InvalidGain(f"gain {name} must be symmetric; got {arr.tolist()}")
+        mat = 0.5 * (arr + arr.T)
+    else:
+        raise InvalidGain(
+            f"gain {name} must be a scalar, a vector of length {n} or an {n}x{n} matrix; "
+            f"got shape {arr.shape}"
+        )
+    eig_min = float(np.linalg.eigvalsh(mat).min()) if n else 1.0
+    if eig_min < 0 or (eig_min == 0 and not allow_zero):
+        valid = "positive semi-definite (>= 0)" if allow_zero else "positive definite (> 0)"
+        raise InvalidGain(
+            f"gain {name} must be {valid}; got smallest eigenvalue {eig_min:g} from {value!r}"
+        )
+    return mat

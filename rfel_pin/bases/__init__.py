@@ -1,0 +1,7 @@
+"""Bases: linear-in-parameters models ``Y theta`` of the robot's inverse dynamics."""
+
+from .base import Basis, ColumnSubset
+from .pinocchio_basis import PinocchioBasis
+from .table1 import PHI_LABELS, Table1Basis, table1_weights
+
+__all__ = ["PHI_LABELS", "Basis", "ColumnSubset", "PinocchioBasis", "Table1Basis", "table1_weights"]

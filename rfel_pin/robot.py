@@ -1,0 +1,380 @@
+"""The :class:`Robot`: a fixed-base Pinocchio model with its dynamics, regressors and kinematics.
+
+Conventions (see ``MATH.md``): the equation of motion is (9)
+
+.. math:: M(q)\\ddot q + C(q,\\dot q)\\dot q + g(q) + f(\\dot q) = \\tau + d(t)
+
+with the Christoffel ``C`` of Pinocchio, so that ``C(q, v) w == C(q, w) v`` and
+``Mdot - 2C`` is skew-symmetric.  Configurations ``q`` have ``nq`` entries, velocities,
+accelerations and torques ``nv``; they differ when the model has continuous joints, whose
+configuration is ``(cos, sin)``.  Joint errors therefore use :meth:`Robot.difference`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from . import _validation as check
+from ._validation import FloatArray
+from .exceptions import FrameNotFound, InvalidInput
+
+#: Names of Pinocchio's ten dynamic parameters of one body, in Pinocchio's order.
+INERTIA_PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+#: Default velocity scale [rad/s or m/s] of the smoothed Coulomb sign ``tanh(v / v_eps)``.
+COULOMB_SMOOTHING = 0.01
+
+_INV_SQRT5 = 1.0 / math.sqrt(5.0)
+
+
+def smooth_sign(v: FloatArray, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
+    """Smoothed sign ``tanh(v / v_eps)`` used for Coulomb friction (plant and regressor)."""
+    return np.tanh(v / v_eps)
+
+
+def _frame_index(model: pin.Model, name: str) -> int:
+    """Index of frame ``name``; a body frame wins when a joint frame has the same name."""
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or matches)[0]
+
+
+class Robot:
+    """A fixed-base manipulator: Pinocchio model and data, geometry, limits and dynamics.
+
+    Build one with :func:`rfel_pin.load_robot`; the constructor is for wrapping a Pinocchio
+    model you already have.  Every public method checks the shapes and finiteness of its
+    inputs and returns fresh arrays; the ``_``-prefixed methods used by the controllers on
+    their hot path do not.
+
+    Args:
+        model: fixed-base Pinocchio model (no free-flyer or planar root joint).
+        visual_model: visual geometry (for Meshcat), or ``None``.
+        collision_model: collision geometry, or ``None``.
+        ee_frame: name of the end-effector frame.
+        name: short name for messages and files.
+        source: where the model came from (a path or ``"example-robot-data"``).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        visual_model: pin.GeometryModel | None = None,
+        collision_model: pin.GeometryModel | None = None,
+        *,
+        ee_frame: str,
+        name: str = "robot",
+        source: str = "",
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.visual_model = visual_model
+        self.collision_model = collision_model
+        self.name = name
+        self.source = source
+        if not model.existFrame(ee_frame):
+            raise FrameNotFound(ee_frame, [f.name for f in model.frames])
+        self.ee_frame = ee_frame
+        self.ee_frame_id = _frame_index(model, ee_frame)
+        self._zero_v = np.zeros(model.nv)
+
+    # ------------------------------------------------------------------ sizes and limits
+    @property
+    def nq(self) -> int:
+        """Size of a configuration vector ``q``."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Number of degrees of freedom: size of ``v``, ``a`` and ``tau``."""
+        return int(self.model.nv)
+
+    @property
+    def n_bodies(self) -> int:
+        """Number of moving bodies (joints), each with 10 inertial parameters."""
+        return int(self.model.njoints - 1)
+
+    @property
+    def effort_limit(self) -> FloatArray:
+        """Joint torque (force) limits from the URDF [N m or N], shape ``(nv,)``."""
+        return np.array(self.model.effortLimit, dtype=float)
+
+    @property
+    def velocity_limit(self) -> FloatArray:
+        """Joint velocity limits from the URDF [rad/s or m/s], shape ``(nv,)``."""
+        return np.array(self.model.velocityLimit, dtype=float)
+
+    @property
+    def lower_limit(self) -> FloatArray:
+        """Lower configuration limits, shape ``(nq,)``."""
+        return np.array(self.model.lowerPositionLimit, dtype=float)
+
+    @property
+    def upper_limit(self) -> FloatArray:
+        """Upper configuration limits, shape ``(nq,)``."""
+        return np.array(self.model.upperPositionLimit, dtype=float)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the moving joints in model order."""
+        return [str(n) for n in list(self.model.names)[1:]]
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of all frames of the model."""
+        return [str(f.name) for f in self.model.frames]
+
+    def neutral(self) -> FloatArray:
+        """The neutral configuration (zeros, ``(1, 0)`` for continuous joints)."""
+        return np.array(pin.neutral(self.model))
+
+    def random_configuration(self, rng: np.random.Generator) -> FloatArray:
+        """A configuration drawn uniformly within the (finite) limits, seeded by ``rng``."""
+        lo = np.where(np.isfinite(self.lower_limit), self.lower_limit, -np.pi)
+        hi = np.where(np.isfinite(self.upper_limit), self.upper_limit, np.pi)
+        lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
+        u = rng.uniform(size=self.nv)
+        # draw in the tangent space around neutral so continuous joints stay normalised
+        v = np.zeros(self.nv)
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            iq, iv = joint.idx_q, joint.idx_v
+            if joint.nq == joint.nv:
+                v[iv : iv + joint.nv] = lo[iq : iq + joint.nq] + u[iv : iv + joint.nv] * (
+                    hi[iq : iq + joint.nq] - lo[iq : iq + joint.nq]
+                )
+            else:
+                v[iv : iv + joint.nv] = -np.pi + 2 * np.pi * u[iv : iv + joint.nv]
+        return np.array(pin.integrate(self.model, pin.neutral(self.model), v))
+
+    # ------------------------------------------------------------------ configuration space
+    def difference(self, q0: Any, q1: Any) -> FloatArray:
+        """Tangent vector ``q1 (-) q0`` of shape ``(nv,)``: the joint error from ``q0`` to ``q1``."""
+        q0 = check.vector("q0", q0, self.nq)
+        q1 = check.vector("q1", q1, self.nq)
+        return np.array(pin.difference(self.model, q0, q1))
+
+    def integrate(self, q: Any, dq: Any) -> FloatArray:
+        """Configuration ``q (+) dq``: move by the tangent vector ``dq`` (shape ``(nv,)``)."""
+        q = check.vector("q", q, self.nq)
+        dq = check.vector("dq", dq, self.nv)
+        return np.array(pin.integrate(self.model, q, dq))
+
+    # ------------------------------------------------------------------ inertial parameters
+    def parameters(self, *, friction: bool = False) -> FloatArray:
+        """The inertial parameter vector pi (10 per body, Pinocchio's order).
+
+        With ``friction=True`` the URDF's viscous (``<dynamics damping>``) then Coulomb
+        (``<dynamics friction>``) coefficients are appended, ``nv`` each, matching the columns
+        of :meth:`friction_regressor`.
+        """
+        pi = np.concatenate(
+            [self.model.inertias[i].toDynamicParameters() for i in range(1, self.model.njoints)]
+        )
+        if friction:
+            pi = np.concatenate([pi, self.model.damping, self.model.friction])
+        return pi
+
+    def parameter_names(self, *, friction: bool = False) -> list[str]:
+        """Names of the entries of :meth:`parameters`, e.g. ``"link2.m"``, ``"joint1.Fv"``."""
+        bodies = [self.model.frames[self._body_frame(j)].name for j in range(1, self.model.njoints)]
+        names = [f"{b}.{p}" for b in bodies for p in INERTIA_PARAMETER_NAMES]
+        if friction:
+            dof_names = self._dof_names()
+            names += [f"{d}.Fv" for d in dof_names] + [f"{d}.Fc" for d in dof_names]
+        return names
+
+    def _dof_names(self) -> list[str]:
+        out = []
+        for j in range(1, self.model.njoints):
+            nv = self.model.joints[j].nv
+            name = self.model.names[j]
+            out += [name] if nv == 1 else [f"{name}[{k}]" for k in range(nv)]
+        return out
+
+    def _body_frame(self, joint_id: int) -> int:
+        for i, f in enumerate(self.model.frames):
+            if f.parentJoint == joint_id and f.type == pin.FrameType.BODY:
+                return i
+        return int(self.model.getFrameId(self.model.names[joint_id]))
+
+    def with_parameters(self, pi: Any, *, name: str | None = None) -> Robot:
+        """A copy of this robot whose bodies have the inertial parameters ``pi``.
+
+        Raises:
+            InvalidInput: if a body's parameters are not physically consistent (mass <= 0).
+        """
+        pi = check.vector("pi", pi, 10 * self.n_bodies)
+        model = self.model.copy()
+        for j in range(1, model.njoints):
+            p = pi[10 * (j - 1) : 10 * j]
+            if p[0] <= 0:
+                raise InvalidInput(f"pi: body {j} must have a positive mass; got {p[0]}")
+            model.inertias[j] = pin.Inertia.FromDynamicParameters(p)
+        return self._like(model, name or self.name)
+
+    def with_payload(self, mass: float, offset: Any = (0.0, 0.0, 0.0)) -> Robot:
+        """A copy with a point mass [kg] at ``offset`` [m] in the end-effector frame."""
+        mass = check.positive("payload mass", mass, allow_zero=True)
+        offset = check.vector("payload offset", offset, 3)
+        model = self.model.copy()
+        if mass > 0:
+            frame = model.frames[self.ee_frame_id]
+            placement = frame.placement * pin.SE3(np.eye(3), offset)
+            point = pin.Inertia(mass, np.zeros(3), np.zeros((3, 3)))
+            model.inertias[frame.parentJoint] += placement.act(point)
+        return self._like(model, self.name)
+
+    def _like(self, model: pin.Model, name: str) -> Robot:
+        return Robot(
+            model,
+            self.visual_model,
+            self.collision_model,
+            ee_frame=self.ee_frame,
+            name=name,
+            source=self.source,
+        )
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q: Any) -> FloatArray:
+        """Joint-space inertia matrix M(q), full and symmetric, shape ``(nv, nv)``."""
+        q = check.vector("q", q, self.nq)
+        upper = pin.crba(self.model, self.data, q)
+        return np.triu(upper) + np.triu(upper, 1).T
+
+    def coriolis_matrix(self, q: Any, v: Any) -> FloatArray:
+        """Christoffel Coriolis/centrifugal matrix C(q, v), shape ``(nv, nv)``."""
+        q = check.vector("q", q, self.nq)
+        v = check.vector("v", v, self.nv)
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v))
+
+    def gravity(self, q: Any) -> FloatArray:
+        """Generalized gravity g(q) [N m], shape ``(nv,)``."""
+        q = check.vector("q", q, self.nq)
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, q))
+
+    def rnea(self, q: Any, v: Any, a: Any) -> FloatArray:
+        """Inverse dynamics ``M a + C(q, v) v + g`` [N m]."""
+        q, v, a = self._qva(q, v, a)
+        return np.array(pin.rnea(self.model, self.data, q, v, a))
+
+    def aba(self, q: Any, v: Any, tau: Any) -> FloatArray:
+        """Forward dynamics: the acceleration produced by ``tau`` (no friction)."""
+        q = check.vector("q", q, self.nq)
+        v = check.vector("v", v, self.nv)
+        tau = check.vector("tau", tau, self.nv)
+        return np.array(pin.aba(self.model, self.data, q, v, tau))
+
+    def regressor(self, q: Any, v: Any, a: Any, *, friction: bool = False) -> FloatArray:
+        """Joint-torque regressor Y(q, v, a) with ``Y @ parameters() == rnea(q, v, a)``.
+
+        With ``friction=True`` the columns ``[diag(v), diag(sgn v)]`` of
+        :meth:`friction_regressor` are appended.
+        """
+        q, v, a = self._qva(q, v, a)
+        y = pin.computeJointTorqueRegressor(self.model, self.data, q, v, a)
+        return np.hstack([y, self.friction_regressor(v)]) if friction else y
+
+    def slotine_li_regressor(
+        self, q: Any, v: Any, v_r: Any, a_r: Any, *, friction: bool = False
+    ) -> FloatArray:
+        """Slotine–Li regressor: ``Y_SL @ pi == M(q) a_r + C(q, v) v_r + g(q)`` exactly.
+
+        Two Pinocchio regressor calls, by polarization of the symmetric bilinear form
+        ``c(v, w) = C(q, v) w`` (MATH.md section 2):
+
+        .. math:: Y_{SL} = \\tfrac54 Y\\big(q, \\tfrac{v + v_r}{\\sqrt5}, \\tfrac45 a_r\\big)
+                  - \\tfrac14 Y(q, v - v_r, 0)
+
+        With ``friction=True`` the friction columns evaluated at the measured ``v`` are
+        appended, so that ``Y_SL @ parameters(friction=True)`` also includes ``f(v)``.
+        """
+        q, v, a_r = self._qva(q, v, a_r)
+        v_r = check.vector("v_r", v_r, self.nv)
+        out = np.empty((self.nv, 10 * self.n_bodies))
+        self._slotine_li_into(self.data, out, q, v, v_r, a_r)
+        return np.hstack([out, self.friction_regressor(v)]) if friction else out
+
+    def _slotine_li_into(
+        self,
+        data: pin.Data,
+        out: FloatArray,
+        q: FloatArray,
+        v: FloatArray,
+        v_r: FloatArray,
+        a_r: FloatArray,
+    ) -> FloatArray:
+        """Unchecked :meth:`slotine_li_regressor` written into ``out`` (nv x 10 nb)."""
+        model = self.model
+        y = pin.computeJointTorqueRegressor(model, data, q, (v + v_r) * _INV_SQRT5, 0.8 * a_r)
+        np.multiply(y, 1.25, out=out)
+        y = pin.computeJointTorqueRegressor(model, data, q, v - v_r, self._zero_v)
+        y *= 0.25
+        out -= y
+        return out
+
+    def friction_regressor(self, v: Any, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
+        """Friction columns ``[diag(v), diag(tanh(v / v_eps))]``, shape ``(nv, 2 nv)``.
+
+        ``friction_regressor(v) @ [F_v; F_c] == F_v v + F_c sgn(v)`` with the smoothed sign of
+        :func:`smooth_sign`.
+        """
+        v = check.vector("v", v, self.nv)
+        return np.hstack([np.diag(v), np.diag(smooth_sign(v, v_eps))])
+
+    def _qva(self, q: Any, v: Any, a: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return (
+            check.vector("q", q, self.nq),
+            check.vector("v", v, self.nv),
+            check.vector("a", a, self.nv),
+        )
+
+    # ------------------------------------------------------------------ kinematics
+    def frame_id(self, name: str) -> int:
+        """Index of the frame ``name``; raises :class:`FrameNotFound` listing the valid ones."""
+        if not isinstance(name, str) or not self.model.existFrame(name):
+            raise FrameNotFound(name, self.frame_names)
+        return _frame_index(self.model, name)
+
+    def ee_pose(self, q: Any) -> pin.SE3:
+        """Pose of the end-effector frame in the world."""
+        q = check.vector("q", q, self.nq)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.ee_frame_id].copy()
+
+    def ee_position(self, q: Any) -> FloatArray:
+        """Position of the end-effector frame in the world [m], shape ``(3,)``."""
+        return np.array(self.ee_pose(q).translation)
+
+    def ee_jacobian(self, q: Any) -> FloatArray:
+        """End-effector Jacobian, ``6 x nv``, linear rows first, in the world-aligned frame."""
+        q = check.vector("q", q, self.nq)
+        return np.array(
+            pin.computeFrameJacobian(
+                self.model, self.data, q, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+            )
+        )
+
+    def ee_jdot_qdot(self, q: Any, v: Any) -> FloatArray:
+        """``Jdot(q, v) v``: the end-effector classical acceleration at zero joint acceleration.
+
+        Shape ``(6,)`` (linear first) in the world-aligned frame, so that
+        ``xddot = J a + Jdot v`` for the linear part.
+        """
+        q = check.vector("q", q, self.nq)
+        v = check.vector("v", v, self.nv)
+        pin.forwardKinematics(self.model, self.data, q, v, self._zero_v)
+        acc = pin.getFrameClassicalAcceleration(
+            self.model, self.data, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        return np.array(acc.vector)
+
+    def __repr__(self) -> str:
+        return (
+            f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, ee_frame={self.ee_frame!r}, "
+            f"source={self.source!r})"
+        )
