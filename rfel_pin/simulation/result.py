@@ -1,0 +1,220 @@
+"""The record of one simulated run: time series, metrics, and ``.npz`` / ``.csv`` files."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._validation import FloatArray
+from ..exceptions import InvalidInput
+
+#: Per-step arrays of a result, with their units (the CSV header uses these names).
+SERIES = {
+    "t": "s",
+    "q": "rad",
+    "v": "rad/s",
+    "q_d": "rad",
+    "v_d": "rad/s",
+    "e": "rad",
+    "x": "m",
+    "x_d": "m",
+    "tau": "N m",
+    "tau_pd": "N m",
+    "tau_nn": "N m",
+    "tau_r": "N m",
+    "s": "rad/s",
+    "rho_hat": "N m",
+    "Phi": "-",
+    "weight_norm": "-",
+    "lyapunov": "-",
+}
+
+
+@dataclass
+class SimulationResult:
+    """Time series of a run, sampled every ``record_every`` control steps.
+
+    Arrays have ``N`` rows (samples).  Joint quantities have ``nv`` columns except ``q`` and
+    ``q_d`` (``nq``); ``x`` and ``x_d`` are end-effector positions in the world [m] (``x_d`` is
+    the trajectory's Cartesian target, or the forward kinematics of ``q_d`` when it has none).
+    ``tau`` is the torque applied to the plant (after saturation); ``tau_pd``, ``tau_nn``,
+    ``tau_r`` are the controller's parts (zero where a controller has no such part).
+    ``rho_hat``, ``Phi``, ``weight_norm`` (``||theta_hat||``) and ``lyapunov`` (eq. 22, NaN
+    where not evaluated) are scalars per sample.
+
+    Attributes:
+        meta: JSON-serialisable description (robot, controller and its gains, scenario, seed,
+            ``dt``, ``period``, status).
+        status: ``"completed"``, ``"diverged"`` or ``"interrupted"``.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    v: FloatArray
+    q_d: FloatArray
+    v_d: FloatArray
+    e: FloatArray
+    x: FloatArray
+    x_d: FloatArray
+    tau: FloatArray
+    tau_pd: FloatArray
+    tau_nn: FloatArray
+    tau_r: FloatArray
+    s: FloatArray
+    rho_hat: FloatArray
+    Phi: FloatArray
+    weight_norm: FloatArray
+    lyapunov: FloatArray
+    meta: dict[str, Any] = field(default_factory=dict)
+    status: str = "completed"
+
+    # ------------------------------------------------------------------ convenience
+    @property
+    def n_samples(self) -> int:
+        """Number of recorded samples."""
+        return int(self.t.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Simulated time covered [s]."""
+        return float(self.t[-1] - self.t[0]) if self.n_samples else 0.0
+
+    @property
+    def period(self) -> float | None:
+        """Trajectory period [s] when known (used for last-period metrics)."""
+        p = self.meta.get("period")
+        return float(p) if p else None
+
+    @property
+    def cartesian_error(self) -> FloatArray:
+        """``x_d - x`` [m], shape ``(N, 3)``."""
+        return self.x_d - self.x
+
+    def window(self, seconds: float) -> slice:
+        """Slice of the samples of the last ``seconds`` of the run."""
+        if self.n_samples == 0:
+            return slice(0, 0)
+        start = int(np.searchsorted(self.t, self.t[-1] - seconds + 1e-12))
+        return slice(min(start, self.n_samples - 1), self.n_samples)
+
+    def truncated(self, n: int) -> SimulationResult:
+        """The first ``n`` samples (used for partial results)."""
+        kw = {f.name: getattr(self, f.name)[:n] for f in fields(self) if f.name in SERIES}
+        return SimulationResult(**kw, meta=dict(self.meta), status=self.status)
+
+    # ------------------------------------------------------------------ metrics
+    def metrics(self, last: float | None = None) -> dict[str, float]:
+        """Tracking and smoothness figures.
+
+        Args:
+            last: length of the final window [s]; default the trajectory period, else 2 s.
+
+        Returns:
+            ``rms_joint`` [rad] (RMS over samples of ``||e||``), ``rms_joint_last``,
+            ``rms_cart`` [m] (RMS of ``||x_d - x||``), ``rms_cart_last``, ``max_joint``,
+            ``max_cart``, ``max_cart_last``, ``torque_tv`` [N m] (total variation
+            ``sum_k ||tau_{k+1} - tau_k||_1`` of the applied torque over the run),
+            ``torque_tv_last`` (same over the final window), ``tau_r_tv_per_step`` (mean
+            ``||Delta tau_r||_1`` per sample over the final window) and ``max_tau`` [N m].
+        """
+        if self.n_samples < 2:
+            raise InvalidInput("metrics need at least two samples")
+        w = self.window(last if last is not None else (self.period or 2.0))
+        ej = np.linalg.norm(self.e, axis=1)
+        ec = np.linalg.norm(self.cartesian_error, axis=1)
+        dtau = np.abs(np.diff(self.tau, axis=0)).sum(axis=1)
+        dtr = np.abs(np.diff(self.tau_r[w], axis=0)).sum(axis=1)
+
+        def rms(x: FloatArray) -> float:
+            return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
+
+        return {
+            "rms_joint": rms(ej),
+            "rms_joint_last": rms(ej[w]),
+            "rms_cart": rms(ec),
+            "rms_cart_last": rms(ec[w]),
+            "max_joint": float(ej.max()),
+            "max_cart": float(ec.max()),
+            "max_cart_last": float(ec[w].max()),
+            "torque_tv": float(dtau.sum()),
+            "torque_tv_last": float(dtau[w.start :].sum()),
+            "tau_r_tv_per_step": float(dtr.mean()) if dtr.size else 0.0,
+            "max_tau": float(np.abs(self.tau).max()),
+        }
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result to ``.npz`` (all arrays + meta) or ``.csv`` (one row per sample).
+
+        The file is written to a temporary name in the same folder, then renamed, so an
+        interrupted write never leaves a partial file.
+
+        Raises:
+            InvalidInput: the suffix is neither ``.npz`` nor ``.csv``, or the folder is missing.
+        """
+        path = Path(path)
+        if path.suffix not in (".npz", ".csv"):
+            raise InvalidInput(f"result path must end in .npz or .csv; got {str(path)!r}")
+        if not path.parent.exists():
+            raise InvalidInput(f"folder {str(path.parent)!r} of the result path does not exist")
+        if path.suffix == ".npz":
+            buf = io.BytesIO()
+            arrays = {name: getattr(self, name) for name in SERIES}
+            meta = dict(self.meta, status=self.status)
+            np.savez_compressed(buf, **arrays, meta=np.array(json.dumps(meta, default=str)))
+            data = buf.getvalue()
+        else:
+            data = self._csv().encode()
+        _atomic_write(path, data)
+        return path
+
+    def _csv(self) -> str:
+        out = io.StringIO()
+        writer = csv.writer(out)
+        header: list[str] = []
+        columns: list[FloatArray] = []
+        for name, unit in SERIES.items():
+            arr = getattr(self, name)
+            if arr.ndim == 1:
+                header.append(f"{name} [{unit}]")
+                columns.append(arr[:, None])
+            else:
+                header += [f"{name}[{j}] [{unit}]" for j in range(arr.shape[1])]
+                columns.append(arr)
+        writer.writerow(header)
+        table = np.hstack(columns) if columns else np.zeros((0, 0))
+        for row in table:
+            writer.writerow([f"{x:.10g}" for x in row])
+        return out.getvalue()
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> SimulationResult:
+        """Read a result written by :meth:`save` as ``.npz``."""
+        path = Path(path)
+        if path.suffix != ".npz" or not path.is_file():
+            raise InvalidInput(f"expected an existing .npz result file; got {str(path)!r}")
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {name: np.array(z[name]) for name in SERIES}
+        status = meta.pop("status", "completed")
+        return cls(**arrays, meta=meta, status=status)
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
