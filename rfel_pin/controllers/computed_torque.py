@@ -1,0 +1,75 @@
+"""Computed-torque control on the nominal rigid-body model: the classic model-based baseline."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validation as check
+from .._validation import FloatArray
+from ..robot import Robot
+from .base import Controller
+from .defaults import robot_scales
+
+
+class ComputedTorque(Controller):
+    """``tau = M(q) (a_d + K_v edot + K_p e) + C(q, v) v + g(q)`` with the nominal model.
+
+    This is what a Drake or Robotics Toolbox user writes first: exact feedback linearisation
+    when the model is right, no learning, nothing for friction or disturbances.  The model is
+    the controller's ``robot`` (or ``model_robot`` if given).  ``tau_nn`` reports the
+    feed-forward ``rnea(q, v, a_d)`` and ``tau_pd`` the rest.
+
+    Args:
+        robot: the arm (nominal model).
+        dt: control period [s].
+        K_p: acceleration stiffness [1/s^2]; default ``(kappa/2)^2``.
+        K_v: acceleration damping [1/s]; default ``kappa``.
+        model_robot: a different nominal model to use (e.g. with wrong parameters).
+    """
+
+    name = "computed_torque"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        dt: float,
+        K_p: Any = None,
+        K_v: Any = None,
+        model_robot: Robot | None = None,
+    ) -> None:
+        super().__init__(robot, dt=dt)
+        sc = robot_scales(robot, self.dt)
+        n = robot.nv
+        self.K_p = check.gain_matrix("K_p", (sc.kappa / 2) ** 2 if K_p is None else K_p, n)
+        self.K_v = check.gain_matrix("K_v", sc.kappa if K_v is None else K_v, n)
+        self._nominal = (model_robot or robot).model
+        self._ndata = self._nominal.createData()
+        self._a = np.zeros(n)
+
+    def _compute(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        a_d: FloatArray,
+    ) -> FloatArray:
+        self._errors(q, v, q_d, v_d)
+        a = self._a
+        np.matmul(self.K_p, self.e, out=a)
+        a += self.K_v @ self.e_dot
+        a += a_d
+        self.tau[:] = pin.rnea(self._nominal, self._ndata, q, v, a)
+        self.tau_nn[:] = pin.rnea(self._nominal, self._ndata, q, v, a_d)
+        np.subtract(self.tau, self.tau_nn, out=self.tau_pd)
+        self.s[:] = self.e_dot
+        self.steps += 1
+        return self.tau
+
+    def gains(self) -> dict[str, Any]:
+        return {"dt": self.dt, "K_p": self.K_p, "K_v": self.K_v}

@@ -1,0 +1,99 @@
+"""Default gains derived from the robot and the control period.
+
+Gains tuned for the two-link arm (joint inertias of a few kg m^2) destroy a Panda wrist
+(~1e-2 kg m^2): a velocity gain ``K_v`` is discretely unstable once ``K_v dt / M_ii > 2``.
+So every default here is a *bandwidth* times the joint's own inertia, with bandwidths capped
+by the sampling rate:
+
+* ``m_i`` = median of ``M_ii(q)`` over ``q_ref`` and seeded configurations (floored at 1e-3
+  of the largest) — the per-joint inertia scale [kg m^2];
+* ``kappa = min(60, 0.15 / dt)`` [1/s] — the filtered-error bandwidth, ``K_D = kappa diag(m)``,
+  so ``K_D dt / M_ii = kappa dt <= 0.15``;
+* ``lambda = min(40, 0.04 / dt)`` [1/s] — ``Lambda = lambda I``;
+* ``P = diag(m) / max(m)`` — the weight of the norm in which the robust term and its bound are
+  stated (see :class:`~rfel_pin.controllers.robust.RobustFEL`);
+* ``Gamma = g_theta I`` with ``g_theta = (kappa / 3)^2 / lambda_max(M^-1 G)`` where ``G`` is
+  the Gram matrix ``sum Y Y^T`` of the basis at ``q_ref`` for gravity and unit accelerations:
+  the adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s`` then
+  oscillates at about ``kappa / 3``, below the damping bandwidth, on any arm;
+* ``tau_scale = max_q ||g(q)||_inf`` over seeded configurations [N m] — the torque scale
+  for the robust bound's adaptation rate ``gamma``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validation as check
+from .._validation import FloatArray
+from ..bases import Basis
+from ..robot import Robot
+
+
+@dataclass(frozen=True)
+class RobotScales:
+    """Per-robot scales from which default gains are built (see the module docstring).
+
+    Attributes:
+        m: per-joint inertia scale ``M_ii(q_ref)`` [kg m^2], floored.
+        kappa: filtered-error bandwidth [1/s].
+        lam: ``Lambda`` scalar [1/s].
+        tau_scale: gravity torque scale [N m].
+    """
+
+    m: FloatArray
+    kappa: float
+    lam: float
+    tau_scale: float
+
+    @property
+    def P(self) -> FloatArray:
+        """Norm weight ``diag(m) / max(m)`` (dimensionless, largest entry 1)."""
+        return np.diag(self.m / self.m.max())
+
+    @property
+    def K_D(self) -> FloatArray:
+        """``kappa diag(m)`` [N m s/rad]."""
+        return np.diag(self.kappa * self.m)
+
+
+def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> RobotScales:
+    """Scales of ``robot`` for control period ``dt``.
+
+    ``m`` is the median of ``diag M(q)`` over ``q_ref`` (default: the neutral configuration)
+    and eight seeded random configurations within the limits, so that a special pose (a Panda
+    standing straight up has a tiny joint-1 inertia) does not set the gains.
+    """
+    check.positive("dt", dt)
+    rng = np.random.default_rng(0)
+    qs = [robot.neutral() if q_ref is None else np.asarray(q_ref, dtype=float)]
+    qs += [robot.random_configuration(rng) for _ in range(8)]
+    diags = np.array([np.diag(robot.mass_matrix(q)) for q in qs])
+    mdiag = np.median(diags, axis=0)
+    mdiag = np.maximum(mdiag, max(1e-3 * mdiag.max(), 1e-6))
+    g = max(float(np.abs(robot.gravity(q)).max()) for q in qs)
+    tau_scale = max(g, float(mdiag.max()))
+    return RobotScales(
+        m=mdiag, kappa=min(60.0, 0.15 / dt), lam=min(40.0, 0.04 / dt), tau_scale=tau_scale
+    )
+
+
+def default_adaptation_gain(
+    robot: Robot, basis: Basis, scales: RobotScales, q_ref: FloatArray | None = None
+) -> float:
+    """Scalar ``Gamma`` making the adaptation loop oscillate near ``kappa / 3`` (module doc)."""
+    q = robot.neutral() if q_ref is None else np.asarray(q_ref, dtype=float)
+    n = robot.nv
+    zero = np.zeros(n)
+    y_g = basis.slotine_li(q, zero, zero, zero).copy()
+    gram = y_g @ y_g.T
+    for k in range(n):
+        a = np.zeros(n)
+        a[k] = 1.0
+        y_k = basis.slotine_li(q, zero, zero, a) - y_g
+        gram += y_k @ y_k.T
+    m_inv = np.linalg.inv(robot.mass_matrix(q))
+    lam_max = float(np.max(np.abs(np.linalg.eigvals(m_inv @ gram))))
+    return (scales.kappa / 3.0) ** 2 / max(lam_max, 1e-12)

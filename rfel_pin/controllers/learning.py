@@ -1,0 +1,153 @@
+"""Shared machinery of the learning controllers: basis, initial weights, adaptation gain."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validation as check
+from .._validation import FloatArray
+from ..bases import Basis, make_basis
+from ..exceptions import InvalidInput
+from ..robot import Robot
+from .base import Controller
+from .defaults import RobotScales, default_adaptation_gain, robot_scales
+
+
+class LearningController(Controller):
+    """A controller with a basis ``Y`` and a learned parameter vector ``theta_hat``.
+
+    Args:
+        robot: the arm.
+        dt: control period [s].
+        basis: a :class:`~rfel_pin.bases.Basis` or a name of
+            :data:`~rfel_pin.bases.BASIS_NAMES` (default ``"pinocchio"``: the Pinocchio
+            regressor with friction columns).
+        theta0: initial weights: ``"nominal"`` (default: the URDF's parameters, friction
+            zero), ``"zero"`` (the paper's setting) or an array of length ``basis.p``.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        dt: float,
+        basis: str | Basis | None = None,
+        theta0: str | Any = "nominal",
+    ) -> None:
+        super().__init__(robot, dt=dt)
+        self.basis = make_basis(robot, basis)
+        if self.basis.n != robot.nv:
+            raise InvalidInput(
+                f"basis has {self.basis.n} rows but robot {robot.name!r} has nv={robot.nv}"
+            )
+        self.scales: RobotScales = robot_scales(robot, self.dt)
+        self._theta0_spec = theta0
+        self.theta0 = self._initial_theta(theta0)
+        self.theta_hat = self.theta0.copy()
+
+    def _initial_theta(self, theta0: Any) -> FloatArray:
+        p = self.basis.p
+        if isinstance(theta0, str):
+            if theta0 == "nominal":
+                return np.asarray(self.basis.nominal(), dtype=float).copy()
+            if theta0 == "zero":
+                return np.zeros(p)
+            raise InvalidInput(f"theta0 must be 'nominal', 'zero' or an array; got {theta0!r}")
+        return check.vector("theta0", theta0, p).copy()
+
+    def _gamma_matrix(self, name: str, value: Any, default_scale: float) -> FloatArray | float:
+        """A scalar (fast path) or a ``p x p`` SPD adaptation gain."""
+        if value is None:
+            return float(default_scale)
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            return check.positive(name, float(arr))
+        return check.gain_matrix(name, arr, self.basis.p)
+
+    def _default_gamma(self) -> float:
+        return default_adaptation_gain(self.robot, self.basis, self.scales)
+
+    def reset(self) -> None:
+        super().reset()
+        self.theta_hat[:] = self.theta0
+
+    @staticmethod
+    def _apply_gain(gain: FloatArray | float, x: FloatArray) -> FloatArray:
+        return gain * x if isinstance(gain, float) else gain @ x
+
+
+class SlotineLiController(LearningController):
+    """A learning controller on the filtered error ``s`` (Theorems 1 and 2).
+
+    Adds ``Lambda`` and ``K_D`` and the reference signals of MATH.md section 4:
+    ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d + Lambda edot``.
+
+    Args:
+        Lambda: [1/s], scalar, vector or SPD matrix; default ``lambda I``.
+        K_D: [N m s/rad]; default ``kappa diag(m)``.
+        Gamma: weight adaptation gain (scalar or ``p x p`` SPD); default from
+            :func:`~rfel_pin.controllers.defaults.default_adaptation_gain`.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        dt: float,
+        basis: str | Basis | None = None,
+        theta0: str | Any = "nominal",
+        Lambda: Any = None,
+        K_D: Any = None,
+        Gamma: Any = None,
+    ) -> None:
+        super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
+        sc, n = self.scales, robot.nv
+        self.Lambda = check.gain_matrix("Lambda", sc.lam if Lambda is None else Lambda, n)
+        self.K_D = check.gain_matrix("K_D", sc.kappa * sc.m if K_D is None else K_D, n)
+        self.Gamma = self._gamma_matrix(
+            "Gamma", Gamma, self._default_gamma() if Gamma is None else 0.0
+        )
+        self.v_r = np.zeros(n)
+        self.a_r = np.zeros(n)
+        self._le = np.zeros(n)
+
+    def _reference(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
+    ) -> None:
+        self._errors(q, v, q_d, v_d)
+        le = np.matmul(self.Lambda, self.e, out=self._le)
+        np.add(self.e_dot, le, out=self.s)
+        np.add(v_d, le, out=self.v_r)
+        np.matmul(self.Lambda, self.e_dot, out=self.a_r)
+        self.a_r += a_d
+
+    def _filtered_error(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(e, edot, s)`` for a state, without touching the controller's signals."""
+        e = q_d - q if self._nq == self._nv else np.array(pin.difference(self.model, q, q_d))
+        e_dot = v_d - v
+        return e, e_dot, e_dot + self.Lambda @ e
+
+    def _adapt_theta(self, y: FloatArray) -> None:
+        """Euler step of ``theta_hat_dot = Gamma Y^T s`` (20), (30)."""
+        self.theta_hat += self.dt * self._apply_gain(self.Gamma, y.T @ self.s)
+
+    def _theta_energy(self, theta_true: FloatArray) -> float:
+        """``1/2 theta_tilde^T Gamma^-1 theta_tilde`` (the weight term of (22) and (32))."""
+        tt = np.asarray(theta_true, dtype=float) - self.theta_hat
+        if isinstance(self.Gamma, float):
+            return 0.5 * float(tt @ tt) / self.Gamma
+        return 0.5 * float(tt @ np.linalg.solve(self.Gamma, tt))
+
+    def gains(self) -> dict[str, Any]:
+        return {
+            "dt": self.dt,
+            "Lambda": self.Lambda,
+            "K_D": self.K_D,
+            "Gamma": self.Gamma,
+            "basis": repr(self.basis),
+        }

@@ -1,0 +1,203 @@
+"""Robust feedback-error learning: Theorem 1, eqs. (15), (19)-(21), sigma-modification (28)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .. import _validation as check
+from .._validation import FloatArray
+from ..bases import Basis
+from ..robot import Robot
+from .learning import SlotineLiController
+
+
+class RobustFEL(SlotineLiController):
+    """Robust FEL (Theorem 1): ``tau = K_D s + Y_SL theta_hat + tau_r``.
+
+    Learning law (20): ``theta_hat_dot = Gamma Y_SL^T s``.  Bound estimate (15):
+    ``rho_hat = a0 + a1 ||ebar|| + a2 ||ebar||^2 = Y_rho^T a_hat`` with ``ebar = [e; edot]``,
+    adapted by (21)/(28): ``a_hat_dot = gamma Y_rho ||s||_P - sigma a_hat``.  Boundary layer
+    ``Phi_dot = -alpha Phi``, ``Phi(0) = Phi0``.  Robust term (19), in the ``P``-weighted norm
+    ``||s||_P = sqrt(s^T P s)``::
+
+        tau_r = rho_hat P s / ||s||_P      if rho_hat ||s||_P > Phi
+              = rho_hat^2 P s / Phi        otherwise
+
+    **Why a weighted norm, and why the proof still holds.**  With the Euclidean norm the robust
+    torque has the same size on every joint, so a bound sized for a shoulder chatters a light
+    wrist.  Take any fixed SPD ``P`` and state the modelling-error bound in the dual norm,
+    ``||eps||_{P^-1} = sqrt(eps^T P^-1 eps) <= rho``.  Cauchy–Schwarz gives
+    ``s^T eps <= ||s||_P ||eps||_{P^-1} <= ||s||_P rho``, so (23)-(24) hold with ``||s||``
+    replaced by ``||s||_P``, and with the laws above ``s^T tau_r`` is exactly ``rho_hat ||s||_P``
+    (outer case) or ``rho_hat^2 ||s||_P^2 / Phi`` (inner case): (25)-(27) go through word for
+    word.  ``P = I`` is the paper.  The default ``P = diag(M_ii(q_ref)) / max M_ii`` scales each
+    joint's robust torque with its inertia.
+
+    **Deviations (optional, documented).**  ``Phi_min`` floors the boundary layer.  With
+    ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain
+    ``rho_hat^2 P_ii / Phi`` stays below ``c M_ii / dt`` (``c = boundary_gain``, default 0.5),
+    the largest gain a loop sampled at ``dt`` holds without chattering.  Either floor makes the
+    inner case give ``Vdot <= -ebar^T Q ebar + Phi_eff / 4 - Phi`` instead of (26): the error
+    is then uniformly ultimately bounded in a set that shrinks with ``dt`` instead of
+    converging to zero.  Turn both off (``Phi_min=0, sampled_boundary=False``) for the
+    theorem exactly as stated.
+
+    Args:
+        robot, dt, basis, theta0, Lambda, K_D, Gamma: see
+            :class:`~rfel_pin.controllers.learning.SlotineLiController`.
+        gamma: bound adaptation rate [N m s / rad per s]; default ``2 tau_scale``.
+        alpha: boundary-layer decay rate [1/s] (> 0); default 0.5.
+        Phi0: initial boundary layer ``Phi(0)`` [N m rad/s] (> 0); default 1.
+        sigma: sigma-modification leak [1/s] (>= 0; 0 is (21)); default 0.01.
+        a0: initial ``a_hat`` (3 values >= 0); default zeros.
+        P: norm weight (scalar, vector or SPD matrix); default inertia-scaled, see above.
+        Phi_min: floor of the boundary layer (>= 0); default 0.
+        sampled_boundary: keep the layer's gain within what period ``dt`` supports.
+        boundary_gain: the constant ``c`` of that cap.
+    """
+
+    name = "robust_fel"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        dt: float,
+        basis: str | Basis | None = None,
+        theta0: str | Any = "nominal",
+        Lambda: Any = None,
+        K_D: Any = None,
+        Gamma: Any = None,
+        gamma: float | None = None,
+        alpha: float = 0.5,
+        Phi0: float = 1.0,
+        sigma: float = 0.01,
+        a0: Any = (0.0, 0.0, 0.0),
+        P: Any = None,
+        Phi_min: float = 0.0,
+        sampled_boundary: bool = True,
+        boundary_gain: float = 0.5,
+    ) -> None:
+        super().__init__(
+            robot, dt=dt, basis=basis, theta0=theta0, Lambda=Lambda, K_D=K_D, Gamma=Gamma
+        )
+        sc = self.scales
+        self.gamma = check.positive("gamma", 2.0 * sc.tau_scale if gamma is None else gamma)
+        self.alpha = check.positive("alpha", alpha)
+        self.Phi0 = check.positive("Phi0", Phi0)
+        self.sigma = check.positive("sigma", sigma, allow_zero=True)
+        self.Phi_min = check.positive("Phi_min", Phi_min, allow_zero=True)
+        self.P = check.gain_matrix("P", sc.P if P is None else P, robot.nv)
+        self.a0 = check.vector("a0", a0, 3)
+        if (self.a0 < 0).any():
+            raise check.InvalidInput(f"a0 must be >= 0 (bounding constants); got {self.a0}")
+        self.sampled_boundary = bool(sampled_boundary)
+        self.boundary_gain = check.positive("boundary_gain", boundary_gain)
+        # Phi_eff >= rho^2 * cap keeps rho^2 P_ii / Phi_eff <= c M_ii / dt on every joint
+        m_over_p = sc.m / np.maximum(np.diag(self.P), 1e-300)
+        self._cap = self.dt / (self.boundary_gain * float(m_over_p.min()))
+        self._decay = math.exp(-self.alpha * self.dt)
+        self._Ps = np.zeros(robot.nv)
+        self._y_rho = np.ones(3)
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self.a_hat = self.a0.copy()
+        self.Phi = self.Phi0
+        self.Phi_eff = self.Phi0
+        self.s_norm = 0.0
+
+    def _compute(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        a_d: FloatArray,
+    ) -> FloatArray:
+        self._reference(q, v, q_d, v_d, a_d)
+        s = self.s
+        y = self.basis.slotine_li(q, v, self.v_r, self.a_r)
+        np.matmul(self.K_D, s, out=self.tau_pd)
+        np.matmul(y, self.theta_hat, out=self.tau_nn)
+
+        # bound estimate (15) and robust term (19) in the P-norm
+        eb = math.sqrt(float(self.e @ self.e) + float(self.e_dot @ self.e_dot))
+        y_rho = self._y_rho
+        y_rho[1], y_rho[2] = eb, eb * eb
+        rho = float(self.a_hat @ y_rho)
+        ps = np.matmul(self.P, s, out=self._Ps)
+        ns = math.sqrt(max(float(s @ ps), 0.0))
+        phi = self.Phi
+        if self.Phi_min > phi:
+            phi = self.Phi_min
+        if self.sampled_boundary and rho * rho * self._cap > phi:
+            phi = rho * rho * self._cap
+        if rho * ns > phi:
+            np.multiply(ps, rho / ns, out=self.tau_r)
+        else:
+            np.multiply(ps, rho * rho / phi, out=self.tau_r)
+        self.rho_hat, self.Phi_eff, self.s_norm = rho, phi, ns
+
+        np.add(self.tau_pd, self.tau_nn, out=self.tau)
+        self.tau += self.tau_r
+
+        # learning laws (20), (28) and the boundary layer, explicit Euler over dt
+        if not self.saturated:
+            self._adapt_theta(y)
+            a = self.a_hat
+            a += self.dt * (self.gamma * ns * y_rho - self.sigma * a)
+            np.maximum(a, 0.0, out=a)
+        self.Phi *= self._decay
+        self.steps += 1
+        return self.tau
+
+    def lyapunov(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        M: FloatArray,
+        theta_true: FloatArray,
+        a_true: FloatArray | None = None,
+    ) -> float:
+        """The Lyapunov function (22) for the state ``(q, v)`` and the current estimates
+        (call it before :meth:`step`)::
+
+            V = 1/2 s^T M s + e^T Lambda K_D e + 1/2 theta_tilde^T Gamma^-1 theta_tilde
+                + 1/2 a_tilde^T a_tilde / gamma + Phi / alpha
+
+        Args:
+            M: true inertia at ``q``.
+            theta_true: true parameters in this basis.
+            a_true: true bounding constants (default zeros: the ideal case, ``eps = 0``).
+        """
+        e, _, s = self._filtered_error(q, v, q_d, v_d)
+        a_t = np.zeros(3) if a_true is None else np.asarray(a_true, dtype=float)
+        a_tilde = a_t - self.a_hat
+        return (
+            0.5 * float(s @ M @ s)
+            + float(e @ self.Lambda @ self.K_D @ e)
+            + self._theta_energy(theta_true)
+            + 0.5 * float(a_tilde @ a_tilde) / self.gamma
+            + self.Phi / self.alpha
+        )
+
+    def gains(self) -> dict[str, Any]:
+        g = super().gains()
+        g.update(
+            gamma=self.gamma,
+            alpha=self.alpha,
+            Phi0=self.Phi0,
+            sigma=self.sigma,
+            Phi_min=self.Phi_min,
+            P=self.P,
+            sampled_boundary=self.sampled_boundary,
+        )
+        return g

@@ -1,0 +1,101 @@
+"""External disturbance torques ``d(t)`` of eq. (9): sinusoids, steps, seeded noise, sums."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .. import _validation as check
+from .._validation import FloatArray
+
+
+class Sinusoids:
+    """``d_i(t) = A_i sin(w_i t + p_i)`` [N m]; the paper's is ``[2 sin 3t, cos 5t]``.
+
+    Args:
+        amplitude: ``A`` per joint [N m].
+        omega: ``w`` per joint [rad/s].
+        phase: ``p`` per joint [rad].
+    """
+
+    def __init__(self, amplitude: Any, omega: Any, phase: Any = 0.0) -> None:
+        self.amplitude = np.atleast_1d(np.asarray(amplitude, dtype=float))
+        n = self.amplitude.size
+        self.omega = check.vector("omega", np.broadcast_to(np.asarray(omega, float), (n,)), n)
+        self.phase = check.vector("phase", np.broadcast_to(np.asarray(phase, float), (n,)), n)
+        self._out = np.zeros(n)
+
+    def __call__(self, t: float) -> FloatArray:
+        np.sin(self.omega * t + self.phase, out=self._out)
+        self._out *= self.amplitude
+        return self._out
+
+    def scaled(self, factor: float) -> Sinusoids:
+        """The same disturbance with amplitudes times ``factor``."""
+        return Sinusoids(self.amplitude * factor, self.omega, self.phase)
+
+    def __repr__(self) -> str:
+        return f"Sinusoids(A={self.amplitude.tolist()}, w={self.omega.tolist()})"
+
+
+class Step:
+    """``d(t) = value`` for ``t >= time``, else 0 [N m]."""
+
+    def __init__(self, time: float, value: Any) -> None:
+        self.time = float(time)
+        self.value = np.asarray(value, dtype=float)
+        self._zero = np.zeros_like(self.value)
+
+    def __call__(self, t: float) -> FloatArray:
+        return self.value if t >= self.time else self._zero
+
+    def __repr__(self) -> str:
+        return f"Step(t={self.time}, value={self.value.tolist()})"
+
+
+class Noise:
+    """Seeded Gaussian noise, held constant over intervals of ``hold`` seconds [N m].
+
+    ``d(t)`` is a deterministic function of ``t`` and ``seed`` (values are drawn in order,
+    interval by interval), so RK4 stages and reruns see the same noise.
+    """
+
+    def __init__(self, std: Any, n: int, *, seed: int = 0, hold: float = 1e-3) -> None:
+        self.std = np.broadcast_to(np.asarray(std, dtype=float), (n,)).copy()
+        self.n, self.seed = n, int(seed)
+        self.hold = check.positive("hold", hold)
+        self._rng = np.random.default_rng(self.seed)
+        self._values = np.zeros((0, n))
+
+    def __call__(self, t: float) -> FloatArray:
+        k = int(math.floor(t / self.hold + 1e-9))
+        if k >= self._values.shape[0]:
+            more = max(4096, k + 1 - self._values.shape[0])
+            self._values = np.vstack([self._values, self._rng.standard_normal((more, self.n))])
+        return self.std * self._values[max(k, 0)]
+
+    def __repr__(self) -> str:
+        return f"Noise(std={self.std.tolist()}, seed={self.seed})"
+
+
+class Sum:
+    """The sum of several disturbances."""
+
+    def __init__(self, *parts: Any) -> None:
+        self.parts = parts
+
+    def __call__(self, t: float) -> FloatArray:
+        total = np.array(self.parts[0](t), dtype=float)
+        for p in self.parts[1:]:
+            total += p(t)
+        return total
+
+    def __repr__(self) -> str:
+        return " + ".join(repr(p) for p in self.parts)
+
+
+def paper_disturbance() -> Sinusoids:
+    """``d(t) = [2 sin 3t, cos 5t]`` [N m] (MATH.md section 8; the paper gives no values)."""
+    return Sinusoids([2.0, 1.0], [3.0, 5.0], [0.0, math.pi / 2])

@@ -1,0 +1,316 @@
+"""The simulation loop: trajectory -> controller -> plant, recorded into a SimulationResult."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validation as check
+from .._validation import FloatArray
+from ..bases import Basis, ColumnSubset, PinocchioBasis, Table1Basis
+from ..controllers.base import Controller
+from ..exceptions import InvalidInput, SimulationDiverged
+from ..robot import Robot
+from .observer import Observer
+from .plant import Plant
+from .result import SimulationResult
+from .scenario import Scenario
+
+#: ``|v|`` [rad/s] or ``|tau|`` [N m] beyond which a run counts as diverged.
+DIVERGENCE_LIMIT = 1e4
+
+
+def simulate(
+    robot: Robot,
+    controller: Controller,
+    trajectory: Any,
+    duration: float | None = None,
+    *,
+    scenario: Scenario | None = None,
+    plant: Plant | None = None,
+    seed: int = 0,
+    q0: Any = None,
+    v0: Any = None,
+    substeps: int | None = None,
+    record_every: int = 1,
+    observers: Sequence[Observer] = (),
+    on_divergence: str = "raise",
+    lyapunov: bool = False,
+    progress: Any = None,
+) -> SimulationResult:
+    """Run ``controller`` on a simulated arm tracking ``trajectory``.
+
+    Each control period ``dt = controller.dt``: sample ``(q_d, v_d, a_d)`` at ``t``, compute
+    the torque from the measured ``(q, v)``, clip it at the plant's torque limits (and tell the
+    controller, which then freezes its learning), and integrate the plant over ``dt`` with the
+    torque held.
+
+    Args:
+        robot: the controller's model of the arm (the plant defaults to the same arm).
+        controller: any :class:`~rfel_pin.controllers.Controller` built for ``robot``.
+        trajectory: has ``sample(t) -> (q_d, v_d, a_d)``; ``cartesian(t)`` and ``period``
+            are used when present.
+        duration: simulated time [s]; default the scenario's.
+        scenario: plant conditions (friction, disturbance, parameter error, payload); ignored
+            when ``plant`` is given.  Default: the ideal plant with torque limits.
+        plant: an explicit :class:`Plant`.
+        seed: seed of everything random in the scenario (parameter errors, noise).
+        q0, v0: initial state; default at rest at ``q_d(0)``.
+        substeps: RK4 substeps per control period; default from the plant's stiffness.
+        record_every: keep every k-th control step.
+        observers: live viewers etc. (see :class:`~rfel_pin.simulation.observer.Observer`).
+        on_divergence: ``"raise"`` (raise :class:`SimulationDiverged` carrying the partial
+            result) or ``"stop"`` (return the partial result with ``status="diverged"``).
+        lyapunov: record the controller's Lyapunov function (22)/(32) with the plant's true
+            parameters (``RobustFEL`` and ``AdaptiveFEL`` only).
+        progress: a callable ``progress(fraction)`` called about 100 times, or ``None``.
+
+    Returns:
+        The :class:`SimulationResult`.  On Ctrl-C the run stops, warns, and returns what it
+        has with ``status="interrupted"``.
+    """
+    if not isinstance(robot, Robot):
+        raise InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
+    if not isinstance(controller, Controller):
+        raise InvalidInput(f"controller must be an rfel_pin Controller; got {controller!r}")
+    if controller.robot.nv != robot.nv:
+        raise InvalidInput(
+            f"controller was built for {controller.robot.name!r} (nv={controller.robot.nv}), "
+            f"not for {robot.name!r} (nv={robot.nv})"
+        )
+    if not callable(getattr(trajectory, "sample", None)):
+        raise InvalidInput(f"trajectory must have a sample(t) method; got {trajectory!r}")
+    if duration is None:
+        if scenario is None:
+            raise InvalidInput("give a duration [s] or a scenario that has one")
+        duration = scenario.duration
+    duration = check.positive("duration", duration)
+    record_every = int(check.positive("record_every", record_every))
+    if on_divergence not in ("raise", "stop"):
+        raise InvalidInput(f"on_divergence must be 'raise' or 'stop'; got {on_divergence!r}")
+    if plant is None:
+        plant = (scenario or Scenario()).plant(robot, seed)
+    if lyapunov and not hasattr(controller, "lyapunov"):
+        raise InvalidInput(f"{type(controller).__name__} has no Lyapunov function")
+
+    dt = controller.dt
+    n_steps = int(round(duration / dt))
+    q_d0 = np.asarray(trajectory.sample(0.0)[0], dtype=float)
+    q = q_d0.copy() if q0 is None else check.vector("q0", q0, robot.nq).copy()
+    v = np.zeros(robot.nv) if v0 is None else check.vector("v0", v0, robot.nv).copy()
+    if substeps is None:
+        substeps = plant.auto_substeps(q, dt)
+    substeps = int(check.positive("substeps", substeps))
+
+    rec = _Recorder(robot, n_steps // record_every + 1)
+    theta_true = _true_parameters(controller, plant) if lyapunov else None
+    cartesian = getattr(trajectory, "cartesian", None)
+    meta = {
+        "robot": robot.name,
+        "controller": type(controller).__name__,
+        "controller_repr": repr(controller),
+        "scenario": scenario.name if scenario is not None else "custom",
+        "plant": repr(plant),
+        "dt": dt,
+        "duration": duration,
+        "substeps": substeps,
+        "record_every": record_every,
+        "seed": seed,
+        "period": getattr(trajectory, "period", None),
+        "trajectory": repr(trajectory),
+    }
+    live = list(observers)
+    for obs in list(live):
+        _notify(live, obs, "on_start", robot, trajectory, duration, dt)
+
+    fk_model, fk_data, fid = robot.model, robot.model.createData(), robot.ee_frame_id
+    compute = controller._compute
+    advance = plant.advance
+    saturate = plant.saturate
+    report = controller.report_saturation
+    tick = max(1, n_steps // 100)
+    status, failure = "completed", None
+    k = 0
+    try:
+        for k in range(n_steps + 1):
+            t = k * dt
+            q_d, v_d, a_d = trajectory.sample(t)
+            record = k % record_every == 0
+            lyap = math.nan
+            if record and theta_true is not None:
+                m_true = pin.crba(plant.model, plant.data, q)
+                m_true = np.triu(m_true) + np.triu(m_true, 1).T
+                lyap = controller.lyapunov(q, v, q_d, v_d, m_true, theta_true)  # type: ignore[attr-defined]
+            tau_cmd = compute(t, q, v, q_d, v_d, a_d)
+            tau, sat = saturate(tau_cmd)
+            report(sat)
+            if record:
+                pin.forwardKinematics(fk_model, fk_data, q)
+                x = pin.updateFramePlacement(fk_model, fk_data, fid).translation
+                if cartesian is not None:
+                    x_d = cartesian(t)
+                else:
+                    pin.forwardKinematics(fk_model, fk_data, q_d)
+                    x_d = pin.updateFramePlacement(fk_model, fk_data, fid).translation
+                rec.add(t, q, v, q_d, v_d, x, x_d, tau, controller, lyap)
+                for obs in list(live):
+                    _notify(live, obs, "on_step", k, t, q, x, x_d)
+            bad = _diverged(q, v, tau, controller, k)
+            if bad is not None:
+                status, failure = "diverged", (k, t, *bad)
+                break
+            if k == n_steps:
+                break
+            q, v = advance(q, v, tau, t, dt, substeps)
+            if progress is not None and k % tick == 0:
+                progress(k / n_steps)
+    except KeyboardInterrupt:
+        status = "interrupted"
+        warnings.warn(
+            f"simulation interrupted at t = {k * dt:.3f} s; returning the partial result",
+            stacklevel=2,
+        )
+    if progress is not None:
+        progress(1.0)
+    meta["status_time"] = _time.strftime("%Y-%m-%dT%H:%M:%S")
+    result = rec.result(meta, status)
+    for obs in list(live):
+        _notify(live, obs, "on_end", result)
+    if failure is not None:
+        step, t_fail, quantity, joint = failure
+        message = (
+            f"simulation diverged at step {step} (t = {t_fail:.4f} s): {quantity} "
+            f"{'on joint ' + str(joint) + ' ' if joint is not None else ''}"
+            f"is non-finite or beyond {DIVERGENCE_LIMIT:g}"
+        )
+        meta["failure"] = message
+        if on_divergence == "raise":
+            raise SimulationDiverged(
+                message, step=step, time=t_fail, joint=joint, quantity=quantity, result=result
+            )
+    return result
+
+
+def _diverged(
+    q: FloatArray, v: FloatArray, tau: FloatArray, controller: Controller, k: int
+) -> tuple[str, int | None] | None:
+    """``(quantity, joint)`` when the state, torque or (every 64 steps) an estimate diverged."""
+    limit2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT
+    for name, arr in (("v", v), ("tau", tau), ("q", q)):
+        x = float(arr @ arr)
+        if not x < limit2:  # also catches NaN
+            bad = ~np.isfinite(arr) | (np.abs(arr) > DIVERGENCE_LIMIT)
+            return name, int(np.flatnonzero(bad)[0]) if bad.any() else None
+    if k % 64 == 0 and controller.theta_hat.size:
+        w = float(controller.theta_hat @ controller.theta_hat)
+        if not math.isfinite(w) or not math.isfinite(controller.rho_hat):
+            return "estimate", None
+    return None
+
+
+def _notify(live: list[Any], obs: Any, method: str, *args: Any) -> None:
+    try:
+        getattr(obs, method)(*args)
+    except Exception as exc:  # a viewer must never stop a simulation
+        warnings.warn(
+            f"observer {obs!r} failed in {method} ({exc}); it is detached, the run goes on",
+            stacklevel=3,
+        )
+        if obs in live:
+            live.remove(obs)
+
+
+def _true_parameters(controller: Controller, plant: Plant) -> FloatArray:
+    """The plant's true parameters expressed in the controller's basis."""
+    basis: Basis | None = getattr(controller, "basis", None)
+    if basis is None:
+        raise InvalidInput("the controller has no basis")
+    return _true_in_basis(basis, plant)
+
+
+def _true_in_basis(basis: Basis, plant: Plant) -> FloatArray:
+    if isinstance(basis, ColumnSubset):
+        return _true_in_basis(basis.parent, plant)[basis.keep]
+    if isinstance(basis, PinocchioBasis):
+        pi = plant.robot.parameters()
+        if basis.friction:
+            pi = np.concatenate([pi, plant.friction_v, plant.friction_c])
+        return pi
+    if isinstance(basis, Table1Basis):
+        return Table1Basis(plant.robot).nominal()
+    return np.asarray(basis.nominal(), dtype=float)
+
+
+class _Recorder:
+    """Preallocated arrays filled one sample at a time."""
+
+    def __init__(self, robot: Robot, capacity: int) -> None:
+        nq, nv = robot.nq, robot.nv
+        self.model = robot.model
+        self.n = 0
+        z = np.zeros
+        self.a: dict[str, FloatArray] = {
+            "t": z(capacity),
+            "q": z((capacity, nq)),
+            "v": z((capacity, nv)),
+            "q_d": z((capacity, nq)),
+            "v_d": z((capacity, nv)),
+            "e": z((capacity, nv)),
+            "x": z((capacity, 3)),
+            "x_d": z((capacity, 3)),
+            "tau": z((capacity, nv)),
+            "tau_pd": z((capacity, nv)),
+            "tau_nn": z((capacity, nv)),
+            "tau_r": z((capacity, nv)),
+            "s": z((capacity, nv)),
+            "rho_hat": z(capacity),
+            "Phi": z(capacity),
+            "weight_norm": z(capacity),
+            "lyapunov": np.full(capacity, np.nan),
+        }
+
+    def add(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        x: FloatArray,
+        x_d: FloatArray,
+        tau: FloatArray,
+        c: Controller,
+        lyap: float,
+    ) -> None:
+        i, a = self.n, self.a
+        a["t"][i] = t
+        a["q"][i] = q
+        a["v"][i] = v
+        a["q_d"][i] = q_d
+        a["v_d"][i] = v_d
+        a["e"][i] = c.e
+        a["x"][i] = x
+        a["x_d"][i] = x_d
+        a["tau"][i] = tau
+        a["tau_pd"][i] = c.tau_pd
+        a["tau_nn"][i] = c.tau_nn
+        a["tau_r"][i] = c.tau_r
+        a["s"][i] = c.s
+        a["rho_hat"][i] = c.rho_hat
+        a["Phi"][i] = getattr(c, "Phi_eff", c.Phi)
+        th = c.theta_hat
+        a["weight_norm"][i] = math.sqrt(float(th @ th)) if th.size else 0.0
+        a["lyapunov"][i] = lyap
+        self.n = i + 1
+
+    def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
+        n = self.n
+        return SimulationResult(
+            **{k: v[:n].copy() for k, v in self.a.items()}, meta=meta, status=status
+        )
