@@ -1,0 +1,194 @@
+"""Joint-space trajectories from user callables, and a per-joint sinusoid."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validation as check
+from .._validation import FloatArray
+from ..exceptions import InvalidInput, NonFiniteInput, ShapeError
+from ..robot import Robot
+from ._kinematics import configuration, dof_limits, middle_configuration
+from .base import Trajectory, TrajectorySample, check_time
+
+#: Default finite-difference step [s] for a missing ``v_fn`` (and ``a_fn`` given ``v_fn``).
+FD_STEP = 1e-4
+
+TimeFunction = Callable[[float], Any]
+
+
+class JointTrajectory(Trajectory):
+    """Joint references from callables ``q_fn(t)``, ``v_fn(t)``, ``a_fn(t)``.
+
+    A missing derivative is approximated by central finite differences in the tangent space
+    (``pin.difference``), so it is *approximate*:
+
+    * ``v_d(t) = (q(t + h) (-) q(t - h)) / (2 h)`` with ``h = fd_step``, error ``O(h^2)``;
+    * ``a_d(t) = (v(t + h) - v(t - h)) / (2 h)`` when ``v_fn`` is given, else the second
+      difference ``((q(t + h) (-) q(t)) - (q(t) (-) q(t - h))) / h^2``, error
+      ``O(h^2) + O(eps |q| / h^2)``: about 1e-7 [rad/s^2] of round-off for the default step.
+
+    The callables are evaluated once at ``t = 0`` by the constructor to check their output
+    shapes and finiteness; ``sample`` then trusts them (``np.asarray`` only).
+
+    Args:
+        robot: the robot.
+        q_fn: ``t [s] -> q_d``, shape ``(nq,)``, a valid configuration.
+        v_fn: ``t -> v_d`` [rad/s or m/s], shape ``(nv,)``; ``None`` for finite differences.
+        a_fn: ``t -> a_d`` [rad/s^2 or m/s^2], shape ``(nv,)``; ``None`` for finite differences.
+        period: period [s] if the motion is periodic, else ``None``.
+        fd_step: finite-difference step ``h`` [s], > 0.
+
+    Raises:
+        InvalidInput: a callable is not callable or returns a wrong shape, non-finite values or
+            an invalid configuration at ``t = 0`` (the message names it), or a bad
+            ``period`` / ``fd_step``.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        q_fn: TimeFunction,
+        v_fn: TimeFunction | None = None,
+        a_fn: TimeFunction | None = None,
+        *,
+        period: float | None = None,
+        fd_step: float = FD_STEP,
+    ) -> None:
+        for name, fn in (("q_fn", q_fn), ("v_fn", v_fn), ("a_fn", a_fn)):
+            if fn is not None and not callable(fn):
+                raise InvalidInput(f"{name} must be a callable t -> array; got {fn!r}")
+        super().__init__(robot, None if period is None else check.positive("period", period))
+        self._q_fn, self._v_fn, self._a_fn = q_fn, v_fn, a_fn
+        self.fd_step = check.positive("fd_step", fd_step)
+        self._model = robot.model
+        _checked_output("q_fn", q_fn, robot.nq, robot)
+        if v_fn is not None:
+            _checked_output("v_fn", v_fn, robot.nv, None)
+        if a_fn is not None:
+            _checked_output("a_fn", a_fn, robot.nv, None)
+
+    @classmethod
+    def sinusoid(
+        cls, robot: Robot, amplitude: Any, frequency: Any, q0: Any = None
+    ) -> JointTrajectory:
+        """``q_d(t) = q0 (+) A sin(2 pi f t)`` per joint, with exact derivatives.
+
+        Args:
+            robot: the robot.
+            amplitude: ``A`` [rad or m], >= 0, a scalar or one per joint (``(nv,)``).
+            frequency: ``f`` [Hz], > 0, a scalar or one per joint.
+            q0: centre configuration; defaults to the middle of the joint limits (neutral for
+                continuous and unbounded joints).
+
+        The period is ``1 / f`` when all frequencies are equal, else ``None``.
+
+        Raises:
+            InvalidInput: a negative amplitude, a non-positive frequency, or a motion that
+                would leave a joint's limits (the message names the joint).
+        """
+        nv = robot.nv
+        amp = _per_joint("amplitude", amplitude, nv)
+        freq = _per_joint("frequency", frequency, nv)
+        if (amp < 0).any():
+            i = int(np.flatnonzero(amp < 0)[0])
+            raise InvalidInput(f"amplitude must be >= 0; got {amp[i]} for joint {i}")
+        if (freq <= 0).any():
+            i = int(np.flatnonzero(freq <= 0)[0])
+            raise InvalidInput(f"frequency must be > 0 [Hz]; got {freq[i]} for joint {i}")
+        model = robot.model
+        centre = (
+            middle_configuration(model) if q0 is None else configuration("q0", q0, robot).copy()
+        )
+        limits = dof_limits(model)
+        if limits.names:
+            lo = centre[limits.q_index] - amp[limits.v_index]
+            hi = centre[limits.q_index] + amp[limits.v_index]
+            bad = np.flatnonzero((lo < limits.lower) | (hi > limits.upper))
+            if bad.size:
+                i = int(bad[0])
+                raise InvalidInput(
+                    f"amplitude: joint {limits.names[i]!r} would move over [{lo[i]:.4g}, "
+                    f"{hi[i]:.4g}], outside its limits [{limits.lower[i]:.4g}, "
+                    f"{limits.upper[i]:.4g}]"
+                )
+        omega = 2.0 * math.pi * freq
+        vector_space = model.nq == model.nv
+
+        def q_fn(t: float) -> FloatArray:
+            delta = amp * np.sin(omega * t)
+            return centre + delta if vector_space else np.array(pin.integrate(model, centre, delta))
+
+        def v_fn(t: float) -> FloatArray:
+            return amp * omega * np.cos(omega * t)
+
+        def a_fn(t: float) -> FloatArray:
+            return -amp * omega**2 * np.sin(omega * t)
+
+        period = 1.0 / float(freq[0]) if np.all(freq == freq[0]) else None
+        return cls(robot, q_fn, v_fn, a_fn, period=period)
+
+    def sample(self, t: float) -> TrajectorySample:
+        """``(q_d, v_d, a_d)`` at ``t`` [s] from the callables (or finite differences)."""
+        try:
+            finite = math.isfinite(t)
+        except TypeError:
+            finite = False
+        if not finite:
+            check_time(t)
+        q = np.array(self._q_fn(t), dtype=np.float64)
+        v = self._velocity(t) if self._v_fn is None else np.array(self._v_fn(t), dtype=float)
+        if self._a_fn is not None:
+            a = np.array(self._a_fn(t), dtype=np.float64)
+        elif self._v_fn is not None:
+            h = self.fd_step
+            a = (np.asarray(self._v_fn(t + h)) - np.asarray(self._v_fn(t - h))) / (2.0 * h)
+        else:
+            h = self.fd_step
+            q_minus, q_plus = self._q(t - h), self._q(t + h)
+            a = pin.difference(self._model, q, q_plus) - pin.difference(self._model, q_minus, q)
+            a = np.array(a) / h**2
+        return TrajectorySample(q, v, a)
+
+    def _q(self, t: float) -> FloatArray:
+        return np.asarray(self._q_fn(t), dtype=np.float64)
+
+    def _velocity(self, t: float) -> FloatArray:
+        h = self.fd_step
+        diff = pin.difference(self._model, self._q(t - h), self._q(t + h))
+        return np.array(diff) / (2.0 * h)
+
+    def __repr__(self) -> str:
+        given = [n for n, f in (("v_fn", self._v_fn), ("a_fn", self._a_fn)) if f is not None]
+        derivs = "exact " + ", ".join(given) if given else "finite differences"
+        return (
+            f"JointTrajectory(robot={self.robot.name!r}, period={self.period!r}, "
+            f"derivatives={derivs!r}, fd_step={self.fd_step:g})"
+        )
+
+
+def _checked_output(name: str, fn: TimeFunction, size: int, robot: Robot | None) -> None:
+    """Evaluate ``fn(0.0)`` and check that it is a finite vector of ``size`` (a configuration)."""
+    value = fn(0.0)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(f"{name}(0.0) must return a numeric vector; got {value!r}") from exc
+    if arr.shape != (size,):
+        raise ShapeError(f"{name}(0.0) must return shape ({size},); got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise NonFiniteInput(f"{name}(0.0) must be finite; got {arr.tolist()}")
+    if robot is not None:
+        configuration(f"{name}(0.0)", arr, robot)
+
+
+def _per_joint(name: str, value: Any, nv: int) -> FloatArray:
+    arr = np.asarray(value, dtype=np.float64) if np.ndim(value) else None
+    if arr is None:
+        return np.full(nv, check.positive(name, value, allow_zero=True), dtype=np.float64)
+    return check.vector(name, arr, nv)
