@@ -19,16 +19,48 @@ from .exceptions import InvalidGain, InvalidInput, NonFiniteInput, ShapeError
 FloatArray = NDArray[np.float64]
 
 
+_F64 = np.dtype(np.float64)
+_NOT_NUMERIC = frozenset("cUSVMm")  # complex, strings, void, datetimes: refuse to convert
+
+
 def vector(name: str, value: Any, size: int) -> FloatArray:
     """Return ``value`` as a finite float vector of length ``size``.
+
+    An ``ndarray`` that is already ``float64`` of the right shape is returned as is (no copy),
+    after one cheap finiteness test; anything else goes through the precise checks.
 
     Raises:
         ShapeError: if it is not 1-D of length ``size``.
         NonFiniteInput: if it contains NaN or infinity.
-        InvalidInput: if it is not numeric.
+        InvalidInput: if it is not numeric (strings, complex numbers, ragged lists, ...).
     """
+    if (
+        type(value) is np.ndarray
+        and value.dtype is _F64
+        and value.shape == (size,)
+        and is_finite_sum(value)
+    ):
+        return value
+    return _vector_precise(name, value, size)
+
+
+def is_finite_sum(value: FloatArray) -> bool:
+    """``True`` if the sum of the 1-D float64 ``value`` is finite.
+
+    A NaN or an infinity always makes the sum non-finite, so ``True`` proves every entry
+    finite; ``False`` may also mean that huge finite entries overflowed, and callers then
+    fall back to :func:`vector`'s precise test.  For the short vectors of a robot state this
+    is faster than ``np.isfinite(value).all()`` or a dot product.
+    """
+    return math.isfinite(sum(value.tolist()))
+
+
+def _vector_precise(name: str, value: Any, size: int) -> FloatArray:
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        raw = np.asarray(value)
+        if raw.dtype.kind in _NOT_NUMERIC:
+            raise TypeError(f"dtype {raw.dtype} is not real numeric")
+        arr = raw.astype(np.float64, copy=False)
     except (TypeError, ValueError) as exc:
         raise InvalidInput(
             f"{name} must be a numeric vector of length {size}; got {value!r}"
@@ -51,10 +83,8 @@ def check_vectors_fast(items: tuple[tuple[str, Any, int], ...]) -> None:
         shape = getattr(value, "shape", None)
         if shape != (size,) or getattr(value, "dtype", None) != np.float64:
             vector(name, value, size)  # raises with a precise message if really wrong
-            continue
-        if not math.isfinite(value @ value):
-            if not np.isfinite(value).all():
-                vector(name, value, size)
+        elif not math.isfinite(value @ value) and not np.isfinite(value).all():
+            vector(name, value, size)
 
 
 def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:

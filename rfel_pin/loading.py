@@ -6,6 +6,7 @@ example-robot-data share folder and the URDF's own folder.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
 import os
 import sys
@@ -161,10 +162,8 @@ def example_robot_data_dir() -> Path:
 
 def _package_dirs(urdf: Path) -> list[str]:
     dirs = [str(urdf.parent), str(urdf.parent.parent)]
-    try:
+    with contextlib.suppress(RobotFileNotFound):  # only its own arms need example-robot-data
         dirs.append(str(example_robot_data_dir().parent))
-    except RobotFileNotFound:
-        pass
     return dirs
 
 

@@ -28,7 +28,9 @@ INERTIA_PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz",
 #: Default velocity scale [rad/s or m/s] of the smoothed Coulomb sign ``tanh(v / v_eps)``.
 COULOMB_SMOOTHING = 0.01
 
-_INV_SQRT5 = 1.0 / math.sqrt(5.0)
+_F64 = np.dtype(np.float64)
+_ndarray = np.ndarray
+_regressor = pin.computeJointTorqueRegressor
 
 
 def smooth_sign(v: FloatArray, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
@@ -50,6 +52,10 @@ class Robot:
     model you already have.  Every public method checks the shapes and finiteness of its
     inputs and returns fresh arrays; the ``_``-prefixed methods used by the controllers on
     their hot path do not.
+
+    Treat ``model``'s kinematic tree as fixed once wrapped (the Slotine–Li regressor keeps a
+    gravity-free copy of it); changed inertias, payloads or gravity are fine, and
+    :meth:`with_parameters` / :meth:`with_payload` derive new robots.
 
     Args:
         model: fixed-base Pinocchio model (no free-flyer or planar root joint).
@@ -80,7 +86,15 @@ class Robot:
             raise FrameNotFound(ee_frame, [f.name for f in model.frames])
         self.ee_frame = ee_frame
         self.ee_frame_id = _frame_index(model, ee_frame)
+        self._nq, self._nv = int(model.nq), int(model.nv)
+        self._q_shape, self._v_shape = (self._nq,), (self._nv,)
         self._zero_v = np.zeros(model.nv)
+        self._half_v = np.full(model.nv, 0.5)
+        # The Slotine-Li regressor's second call needs the same kinematics without gravity.
+        # The regressor does not depend on the inertias, so only in-place edits of the
+        # kinematics of ``model`` (placements, joints) would need a new Robot.
+        self._model_no_gravity = model.copy()
+        self._model_no_gravity.gravity = pin.Motion.Zero()
 
     # ------------------------------------------------------------------ sizes and limits
     @property
@@ -153,7 +167,7 @@ class Robot:
 
     # ------------------------------------------------------------------ configuration space
     def difference(self, q0: Any, q1: Any) -> FloatArray:
-        """Tangent vector ``q1 (-) q0`` of shape ``(nv,)``: the joint error from ``q0`` to ``q1``."""
+        """Tangent vector ``q1 (-) q0``, shape ``(nv,)``: the joint error from ``q0`` to ``q1``."""
         q0 = check.vector("q0", q0, self.nq)
         q1 = check.vector("q1", q1, self.nq)
         return np.array(pin.difference(self.model, q0, q1))
@@ -276,8 +290,8 @@ class Robot:
         :meth:`friction_regressor` are appended.
         """
         q, v, a = self._qva(q, v, a)
-        y = pin.computeJointTorqueRegressor(self.model, self.data, q, v, a)
-        return np.hstack([y, self.friction_regressor(v)]) if friction else y
+        y = _regressor(self.model, self.data, q, v, a)
+        return np.hstack([y, self._friction_columns(v, COULOMB_SMOOTHING)]) if friction else y
 
     def slotine_li_regressor(
         self, q: Any, v: Any, v_r: Any, a_r: Any, *, friction: bool = False
@@ -285,19 +299,56 @@ class Robot:
         """Slotine–Li regressor: ``Y_SL @ pi == M(q) a_r + C(q, v) v_r + g(q)`` exactly.
 
         Two Pinocchio regressor calls, by polarization of the symmetric bilinear form
-        ``c(v, w) = C(q, v) w`` (MATH.md section 2):
+        ``c(v, w) = C(q, v) w`` (MATH.md section 2), the second one without gravity:
 
-        .. math:: Y_{SL} = \\tfrac54 Y\\big(q, \\tfrac{v + v_r}{\\sqrt5}, \\tfrac45 a_r\\big)
-                  - \\tfrac14 Y(q, v - v_r, 0)
+        .. math:: Y_{SL} = Y\\big(q, \\tfrac{v + v_r}{2}, a_r\\big)
+                  - Y_{g=0}\\big(q, \\tfrac{v - v_r}{2}, 0\\big)
+
+        (the quadratic velocity terms give ``(c(u, u) - c(d, d)) = c(v, v_r)`` with
+        ``u, d = (v +- v_r) / 2``; gravity and ``a_r`` enter once, through the first call).
 
         With ``friction=True`` the friction columns evaluated at the measured ``v`` are
         appended, so that ``Y_SL @ parameters(friction=True)`` also includes ``f(v)``.
+
+        Raises:
+            ShapeError / NonFiniteInput / InvalidInput: naming ``q``, ``v``, ``v_r`` or
+                ``a_r``.
         """
-        q, v, a_r = self._qva(q, v, a_r)
-        v_r = check.vector("v_r", v_r, self.nv)
-        out = np.empty((self.nv, 10 * self.n_bodies))
-        self._slotine_li_into(self.data, out, q, v, v_r, a_r)
-        return np.hstack([out, self.friction_regressor(v)]) if friction else out
+        # Fast path for float64 ndarrays of the right shapes; any doubt goes to the precise
+        # checks, which name the culprit.  This method is on the controllers' hot path.
+        v_shape = self._v_shape
+        if not (
+            type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
+            and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
+            and q.shape == self._q_shape
+            and v.shape == v_r.shape == a_r.shape == v_shape
+        ):
+            q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
+        u = v + v_r
+        u *= self._half_v
+        d = u - v_r  # = (v - v_r) / 2
+        # A NaN or infinity in v or v_r reaches d, one in a_r or d the dot product and one in
+        # q the sum, so these two tests cover all four inputs.  They may also trip on a mere
+        # overflow, hence the precise re-check (which raises, or lets the computation go on).
+        if not (math.isfinite(sum(q.tolist())) and math.isfinite(a_r.dot(d))):
+            self._checked_slotine_li_inputs(q, v, v_r, a_r)
+        data = self.data
+        y = _regressor(self.model, data, q, u, a_r)  # a fresh array: ours to modify
+        y -= _regressor(self._model_no_gravity, data, q, d, self._zero_v)
+        if friction:
+            return np.hstack([y, self._friction_columns(v, COULOMB_SMOOTHING)])
+        return y
+
+    def _checked_slotine_li_inputs(
+        self, q: Any, v: Any, v_r: Any, a_r: Any
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        nv = self._nv
+        return (
+            check.vector("q", q, self._nq),
+            check.vector("v", v, nv),
+            check.vector("v_r", v_r, nv),
+            check.vector("a_r", a_r, nv),
+        )
 
     def _slotine_li_into(
         self,
@@ -308,13 +359,15 @@ class Robot:
         v_r: FloatArray,
         a_r: FloatArray,
     ) -> FloatArray:
-        """Unchecked :meth:`slotine_li_regressor` written into ``out`` (nv x 10 nb)."""
-        model = self.model
-        y = pin.computeJointTorqueRegressor(model, data, q, (v + v_r) * _INV_SQRT5, 0.8 * a_r)
-        np.multiply(y, 1.25, out=out)
-        y = pin.computeJointTorqueRegressor(model, data, q, v - v_r, self._zero_v)
-        y *= 0.25
-        out -= y
+        """Unchecked :meth:`slotine_li_regressor` written into ``out`` (nv x 10 nb).
+
+        ``data`` is any Pinocchio data of :attr:`model` (a controller's own workspace).
+        """
+        u = v + v_r
+        u *= self._half_v
+        d = u - v_r
+        y = _regressor(self.model, data, q, u, a_r)
+        np.subtract(y, _regressor(self._model_no_gravity, data, q, d, self._zero_v), out=out)
         return out
 
     def friction_regressor(self, v: Any, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
@@ -323,14 +376,23 @@ class Robot:
         ``friction_regressor(v) @ [F_v; F_c] == F_v v + F_c sgn(v)`` with the smoothed sign of
         :func:`smooth_sign`.
         """
-        v = check.vector("v", v, self.nv)
-        return np.hstack([np.diag(v), np.diag(smooth_sign(v, v_eps))])
+        v = check.vector("v", v, self._nv)
+        v_eps = check.positive("v_eps", v_eps)
+        return self._friction_columns(v, v_eps)
+
+    def _friction_columns(self, v: FloatArray, v_eps: float) -> FloatArray:
+        nv = self._nv
+        out = np.zeros((nv, 2 * nv))
+        diag = np.arange(nv)
+        out[diag, diag] = v
+        out[diag, nv + diag] = smooth_sign(v, v_eps)
+        return out
 
     def _qva(self, q: Any, v: Any, a: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
         return (
-            check.vector("q", q, self.nq),
-            check.vector("v", v, self.nv),
-            check.vector("a", a, self.nv),
+            check.vector("q", q, self._nq),
+            check.vector("v", v, self._nv),
+            check.vector("a", a, self._nv),
         )
 
     # ------------------------------------------------------------------ kinematics

@@ -1,4 +1,4 @@
-"""The :class:`Basis` abstraction: one interface for the paper's ``W phi`` and Pinocchio's ``Y theta``.
+"""The :class:`Basis`: one interface for the paper's ``W phi`` and Pinocchio's ``Y theta``.
 
 The paper writes the learned model as ``tau_nn = W phi`` with ``W`` an ``n x m`` weight matrix
 and ``phi`` an ``m``-vector of basis functions shared by all joints (1), (17).  Pinocchio's

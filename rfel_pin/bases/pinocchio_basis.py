@@ -55,13 +55,10 @@ class PinocchioBasis(Basis):
     def slotine_li(
         self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> FloatArray:
-        if not self.friction:
-            return self.robot._slotine_li_into(self._data, self._out, q, v, v_r, a_r)
-        # a contiguous buffer for the rigid-body part, then the friction columns
-        self._out[:, : self._n_rb] = self.robot._slotine_li_into(
-            self._data, np.empty((self.n, self._n_rb)), q, v, v_r, a_r
-        )
-        self._fill_friction(v)
+        # without friction ``_rb`` is the whole of ``_out``; with it, a column block of it
+        self.robot._slotine_li_into(self._data, self._rb, q, v, v_r, a_r)
+        if self.friction:
+            self._fill_friction(v)
         return self._out
 
     def _fill_friction(self, v: FloatArray) -> None:

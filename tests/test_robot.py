@@ -1,0 +1,391 @@
+"""Properties of :class:`rfel_pin.Robot`: dynamics, regressors and input checks.
+
+Every registry robot plus the fixtures of ``tests/data`` (prismatic, continuous and fixed
+joints, ``nq != nv``, friction) is checked at seeded random states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rfel_pin import Robot, list_robots
+from rfel_pin.exceptions import FrameNotFound, InvalidInput, NonFiniteInput, RfelError, ShapeError
+from rfel_pin.robot import COULOMB_SMOOTHING, smooth_sign
+
+ROBOTS = [*list_robots(), "mixed_joints.urdf", "friction_joints.urdf"]
+N_STATES = 20
+TOL = 1e-9
+
+State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def states(robot: Robot, seed: int = 0, n: int = N_STATES) -> Iterator[State]:
+    """``n`` seeded random ``(q, v, a, v_r, a_r)``, ``q`` from ``robot.random_configuration``."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        q = robot.random_configuration(rng)
+        v, a, v_r, a_r = rng.normal(size=(4, robot.nv))
+        yield q, v, a, v_r, a_r
+
+
+@pytest.fixture(params=ROBOTS)
+def robot(request: pytest.FixtureRequest, cached_robot: Callable[[str], Robot]) -> Robot:
+    return cached_robot(request.param)
+
+
+# ---------------------------------------------------------------------------- sizes, states
+def test_sizes_are_consistent(robot: Robot) -> None:
+    """Vector sizes, parameter count and names agree with the Pinocchio model."""
+    assert robot.nq == robot.model.nq and robot.nv == robot.model.nv
+    assert robot.neutral().shape == (robot.nq,)
+    assert robot.parameters().shape == (10 * robot.n_bodies,)
+    assert len(robot.parameter_names()) == 10 * robot.n_bodies
+    assert len(robot.parameter_names(friction=True)) == 10 * robot.n_bodies + 2 * robot.nv
+    assert len(set(robot.parameter_names(friction=True))) == 10 * robot.n_bodies + 2 * robot.nv
+    assert len(robot.joint_names) == robot.n_bodies
+    assert robot.ee_frame in robot.frame_names
+
+
+def test_random_configuration_is_seeded_and_valid(robot: Robot) -> None:
+    """Same seed gives the same q; q lies within limits and continuous joints stay unit."""
+    q1 = robot.random_configuration(np.random.default_rng(7))
+    q2 = robot.random_configuration(np.random.default_rng(7))
+    np.testing.assert_array_equal(q1, q2)
+    for q, *_ in states(robot):
+        assert np.all(q >= robot.lower_limit - 1e-12) and np.all(q <= robot.upper_limit + 1e-12)
+        for j in range(1, robot.model.njoints):
+            joint = robot.model.joints[j]
+            if joint.nq == 2 and joint.nv == 1:  # continuous: (cos, sin)
+                c, s = q[joint.idx_q : joint.idx_q + 2]
+                assert abs(c * c + s * s - 1.0) < 1e-12
+
+
+def test_integrate_difference_roundtrip(robot: Robot) -> None:
+    """``difference(q, integrate(q, dq)) == dq`` for small tangent steps."""
+    rng = np.random.default_rng(1)
+    for q, *_ in states(robot, n=5):
+        dq = 0.3 * rng.normal(size=robot.nv)
+        np.testing.assert_allclose(robot.difference(q, robot.integrate(q, dq)), dq, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------- dynamics
+def test_mass_matrix_symmetric_and_equals_rnea_columns(robot: Robot) -> None:
+    """M(q) is symmetric, positive definite, and its columns are rnea(q, 0, e_i) - g(q)."""
+    zero = np.zeros(robot.nv)
+    for q, *_ in states(robot, n=5):
+        m = robot.mass_matrix(q)
+        g = robot.gravity(q)
+        np.testing.assert_array_equal(m, m.T)
+        assert np.linalg.eigvalsh(m).min() > 0
+        for i, e in enumerate(np.eye(robot.nv)):
+            np.testing.assert_allclose(m[:, i], robot.rnea(q, zero, e) - g, rtol=0, atol=TOL)
+
+
+def test_rnea_equals_m_c_g(robot: Robot) -> None:
+    """rnea(q, v, a) == M a + C(q, v) v + g(q)."""
+    for q, v, a, _, _ in states(robot):
+        expected = robot.mass_matrix(q) @ a + robot.coriolis_matrix(q, v) @ v + robot.gravity(q)
+        np.testing.assert_allclose(robot.rnea(q, v, a), expected, rtol=0, atol=TOL)
+
+
+def test_regressor_times_parameters_is_rnea(robot: Robot) -> None:
+    """|regressor(q, v, a) @ parameters() - rnea(q, v, a)| < 1e-9."""
+    pi = robot.parameters()
+    for q, v, a, _, _ in states(robot):
+        y = robot.regressor(q, v, a)
+        assert y.shape == (robot.nv, 10 * robot.n_bodies)
+        np.testing.assert_allclose(y @ pi, robot.rnea(q, v, a), rtol=0, atol=TOL)
+
+
+def test_slotine_li_regressor_is_exact(robot: Robot) -> None:
+    """|Y_SL(q, v, v_r, a_r) @ pi - (M a_r + C(q, v) v_r + g)| < 1e-9."""
+    pi = robot.parameters()
+    for q, v, _, v_r, a_r in states(robot):
+        y = robot.slotine_li_regressor(q, v, v_r, a_r)
+        assert y.shape == (robot.nv, 10 * robot.n_bodies)
+        expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ v_r + robot.gravity(q)
+        np.testing.assert_allclose(y @ pi, expected, rtol=0, atol=TOL)
+
+
+def test_slotine_li_with_v_r_equal_v_is_classic(robot: Robot) -> None:
+    """Y_SL(q, v, v, a) equals the classic regressor Y(q, v, a) column by column."""
+    for q, v, a, _, _ in states(robot, n=5):
+        np.testing.assert_allclose(
+            robot.slotine_li_regressor(q, v, v, a), robot.regressor(q, v, a), rtol=0, atol=TOL
+        )
+
+
+def test_coriolis_is_symmetric_bilinear(robot: Robot) -> None:
+    """C(q, v) w == C(q, w) v (Christoffel form) and C(q, v) v == rnea(q, v, 0) - g(q)."""
+    zero = np.zeros(robot.nv)
+    for q, v, _, w, _ in states(robot):
+        np.testing.assert_allclose(
+            robot.coriolis_matrix(q, v) @ w, robot.coriolis_matrix(q, w) @ v, rtol=0, atol=TOL
+        )
+        np.testing.assert_allclose(
+            robot.coriolis_matrix(q, v) @ v,
+            robot.rnea(q, v, zero) - robot.gravity(q),
+            rtol=0,
+            atol=TOL,
+        )
+
+
+def test_mdot_minus_2c_is_skew_symmetric(robot: Robot) -> None:
+    """Mdot - 2C(q, v) is skew-symmetric, Mdot by central differences along integrate(q, v t)."""
+    h = 1e-5
+    for q, v, *_ in states(robot):
+        m_plus = robot.mass_matrix(robot.integrate(q, h * v))
+        m_minus = robot.mass_matrix(robot.integrate(q, -h * v))
+        m_dot = (m_plus - m_minus) / (2 * h)
+        c = robot.coriolis_matrix(q, v)
+        n = m_dot - 2 * c
+        scale = np.abs(m_dot).max() + 2 * np.abs(c).max() + 1e-12
+        assert np.abs(n + n.T).max() <= 1e-5 * scale
+        # equivalently Mdot == C + C^T, which fixes the symmetric part of C too
+        assert np.abs(m_dot - c - c.T).max() <= 1e-5 * scale
+
+
+def test_aba_inverts_rnea(robot: Robot) -> None:
+    """aba(q, v, rnea(q, v, a)) == a: forward and inverse dynamics agree."""
+    for q, v, a, _, _ in states(robot, n=5):
+        np.testing.assert_allclose(robot.aba(q, v, robot.rnea(q, v, a)), a, rtol=1e-8, atol=1e-8)
+
+
+# ---------------------------------------------------------------------------- kinematics
+def test_ee_jacobian_and_jdot_qdot_by_finite_differences(robot: Robot) -> None:
+    """Linear J v and Jdot v match central differences of ee_position along integrate(q, v t)."""
+    h = 1e-4
+    for q, v, *_ in states(robot, n=5):
+        x0 = robot.ee_position(q)
+        x_plus = robot.ee_position(robot.integrate(q, h * v))
+        x_minus = robot.ee_position(robot.integrate(q, -h * v))
+        velocity = (x_plus - x_minus) / (2 * h)
+        acceleration = (x_plus - 2 * x0 + x_minus) / h**2  # a = 0 along this curve
+        np.testing.assert_allclose(robot.ee_jacobian(q)[:3] @ v, velocity, atol=1e-6)
+        np.testing.assert_allclose(robot.ee_jdot_qdot(q, v)[:3], acceleration, atol=1e-4)
+
+
+def test_twolink_conventions(cached_robot: Callable[[str], Robot]) -> None:
+    """twolink: tip = (cos q1 + cos(q1+q2), 0, sin q1 + sin(q1+q2)), g(q) of MATH.md, M(0)."""
+    robot = cached_robot("twolink")
+    for q, *_ in states(robot, n=5):
+        c1, s1 = np.cos(q[0]), np.sin(q[0])
+        c12, s12 = np.cos(q[0] + q[1]), np.sin(q[0] + q[1])
+        np.testing.assert_allclose(robot.ee_position(q), [c1 + c12, 0.0, s1 + s12], atol=1e-12)
+        gravity = [2 * 9.81 * c1 + 9.81 * c12, 9.81 * c12]
+        np.testing.assert_allclose(robot.gravity(q), gravity, atol=1e-12)
+    # point masses m1 = m2 = 1 kg at l1 = l2 = 1 m, plus the 1e-7 kg m^2 rotational inertia
+    np.testing.assert_allclose(robot.mass_matrix(np.zeros(2)), [[5, 2], [2, 1]], atol=1e-6)
+
+
+def test_slotine_li_follows_in_place_gravity_change() -> None:
+    """After robot.model.gravity is changed in place, Y_SL @ pi uses the new gravity."""
+    import pinocchio as pin
+
+    from rfel_pin import load_robot
+
+    robot = load_robot("twolink")
+    robot.model.gravity = pin.Motion(np.array([0.0, 0.0, -1.62, 0.0, 0.0, 0.0]))  # the Moon
+    for q, v, _, v_r, a_r in states(robot, n=3):
+        expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ v_r + robot.gravity(q)
+        y = robot.slotine_li_regressor(q, v, v_r, a_r)
+        np.testing.assert_allclose(y @ robot.parameters(), expected, rtol=0, atol=TOL)
+    np.testing.assert_allclose(robot.gravity(np.zeros(2)), [3 * 1.62, 1.62], atol=1e-12)
+
+
+# ---------------------------------------------------------------------------- derived robots
+def test_with_parameters_roundtrip_and_scaling(cached_robot: Callable[[str], Robot]) -> None:
+    """with_parameters(pi) reproduces rnea; doubling pi doubles it; mass <= 0 is refused."""
+    robot = cached_robot("ur5")
+    pi = robot.parameters()
+    same, double = robot.with_parameters(pi), robot.with_parameters(2 * pi, name="heavy")
+    assert double.name == "heavy" and robot.name == "ur5"
+    for q, v, a, _, _ in states(robot, n=3):
+        np.testing.assert_allclose(same.rnea(q, v, a), robot.rnea(q, v, a), atol=TOL)
+        np.testing.assert_allclose(double.rnea(q, v, a), 2 * robot.rnea(q, v, a), atol=TOL)
+    bad = pi.copy()
+    bad[10] = 0.0
+    with pytest.raises(InvalidInput, match="body 2 must have a positive mass"):
+        robot.with_parameters(bad)
+    np.testing.assert_array_equal(robot.parameters(), pi)  # the original is untouched
+
+
+def test_with_payload_adds_gravity_torque(cached_robot: Callable[[str], Robot]) -> None:
+    """A payload m at the ee adds J^T (0, 0, m g) to g(q) and leaves the original untouched."""
+    robot = cached_robot("panda")
+    mass = 1.5
+    loaded = robot.with_payload(mass)
+    for q, *_ in states(robot, n=3):
+        jac = robot.ee_jacobian(q)[:3]
+        extra = jac.T @ np.array([0.0, 0.0, 9.81 * mass])
+        np.testing.assert_allclose(loaded.gravity(q) - robot.gravity(q), extra, atol=1e-9)
+    assert robot.with_payload(0.0).parameters() @ np.ones(10 * robot.n_bodies) == pytest.approx(
+        robot.parameters() @ np.ones(10 * robot.n_bodies)
+    )
+
+
+# ---------------------------------------------------------------------------- friction
+def test_friction_fixture_has_friction(cached_robot: Callable[[str], Robot]) -> None:
+    """The URDF fixture's <dynamics damping friction> reach the model (non-trivial test)."""
+    robot = cached_robot("friction_joints.urdf")
+    np.testing.assert_array_equal(robot.model.damping, [0.7, 4.0, 0.05])
+    np.testing.assert_array_equal(robot.model.friction, [1.3, 2.5, 0.3])
+    assert robot.parameter_names(friction=True)[-2 * robot.nv :] == [
+        "shoulder.Fv",
+        "extend.Fv",
+        "spin.Fv",
+        "shoulder.Fc",
+        "extend.Fc",
+        "spin.Fc",
+    ]
+
+
+def test_friction_columns_of_regressors(robot: Robot) -> None:
+    """Y(friction=True) @ pi(friction=True) == rnea + Fv v + Fc tanh(v / 0.01), also Y_SL."""
+    pi = robot.parameters(friction=True)
+    fv, fc = robot.model.damping, robot.model.friction
+    n_rb = 10 * robot.n_bodies
+    for q, v, a, v_r, a_r in states(robot):
+        v = 0.02 * v  # keep some velocities inside the tanh smoothing band
+        friction = fv * v + fc * np.tanh(v / 0.01)
+        y = robot.regressor(q, v, a, friction=True)
+        assert y.shape == (robot.nv, n_rb + 2 * robot.nv)
+        np.testing.assert_allclose(y @ pi, robot.rnea(q, v, a) + friction, rtol=0, atol=TOL)
+        y_sl = robot.slotine_li_regressor(q, v, v_r, a_r, friction=True)
+        expected = (
+            robot.mass_matrix(q) @ a_r
+            + robot.coriolis_matrix(q, v) @ v_r
+            + robot.gravity(q)
+            + friction
+        )
+        np.testing.assert_allclose(y_sl @ pi, expected, rtol=0, atol=TOL)
+        np.testing.assert_array_equal(y_sl[:, n_rb:], robot.friction_regressor(v))
+
+
+def test_friction_regressor_structure(cached_robot: Callable[[str], Robot]) -> None:
+    """friction_regressor(v) is [diag(v), diag(tanh(v / v_eps))] with the default v_eps."""
+    v = np.array([-0.3, 0.0, 0.004, 2.0])
+    y = cached_robot("mixed_joints.urdf").friction_regressor(v)
+    np.testing.assert_array_equal(y, np.hstack([np.diag(v), np.diag(np.tanh(v / 0.01))]))
+    np.testing.assert_array_equal(smooth_sign(v), np.tanh(v / COULOMB_SMOOTHING))
+
+
+def test_wraps_a_model_built_in_code() -> None:
+    """Robot(model) works on a Pinocchio model built without URDF; a bad ee_frame is refused."""
+    model = pin.buildSampleModelManipulator()
+    robot = Robot(model, ee_frame="effector_body", name="sample")
+    assert robot.visual_model is None and robot.nv == 6
+    for q, v, _, v_r, a_r in states(robot, n=3):
+        expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ v_r + robot.gravity(q)
+        y = robot.slotine_li_regressor(q, v, v_r, a_r)
+        np.testing.assert_allclose(y @ robot.parameters(), expected, rtol=0, atol=TOL)
+    with pytest.raises(FrameNotFound, match="unknown frame 'nope'.*effector_body"):
+        Robot(model, ee_frame="nope")
+
+
+# ---------------------------------------------------------------------------- results and inputs
+def test_public_methods_return_fresh_arrays(cached_robot: Callable[[str], Robot]) -> None:
+    """Results of two calls never share memory, so a caller may keep them."""
+    robot = cached_robot("panda")
+    (q1, v1, a1, vr1, ar1), (q2, v2, a2, vr2, ar2) = list(states(robot, n=2))
+    calls: list[tuple[Callable[..., np.ndarray], tuple[np.ndarray, ...], tuple[np.ndarray, ...]]]
+    calls = [
+        (robot.regressor, (q1, v1, a1), (q2, v2, a2)),
+        (robot.slotine_li_regressor, (q1, v1, vr1, ar1), (q2, v2, vr2, ar2)),
+        (robot.mass_matrix, (q1,), (q2,)),
+        (robot.coriolis_matrix, (q1, v1), (q2, v2)),
+        (robot.gravity, (q1,), (q2,)),
+        (robot.rnea, (q1, v1, a1), (q2, v2, a2)),
+    ]
+    for method, args1, args2 in calls:
+        first = method(*args1)
+        kept = first.copy()
+        second = method(*args2)
+        assert not np.shares_memory(first, second), method.__name__
+        np.testing.assert_array_equal(first, kept)
+
+
+def test_accepts_lists_ints_float32_and_strided_views(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """Array-likes are converted: lists, float32, non-contiguous views give the same result."""
+    robot = cached_robot("ur5")
+    q, v, a, v_r, a_r = next(states(robot))
+    expected = robot.slotine_li_regressor(q, v, v_r, a_r)
+    wide = np.zeros((robot.nq, 3))
+    wide[:, 1] = q
+    np.testing.assert_array_equal(robot.slotine_li_regressor(wide[:, 1], v, v_r, a_r), expected)
+    np.testing.assert_array_equal(
+        robot.slotine_li_regressor(list(q), list(v), tuple(v_r), a_r), expected
+    )
+    q32 = q.astype(np.float32)
+    np.testing.assert_array_equal(robot.rnea(q32, v, a), robot.rnea(q32.astype(np.float64), v, a))
+    np.testing.assert_array_equal(robot.gravity([0, 0, 0, 0, 0, 0]), robot.gravity(np.zeros(6)))
+
+
+@pytest.mark.parametrize(
+    ("bad_q", "shape"), [(np.zeros(6), (6,)), (np.zeros((7, 1)), (7, 1)), (0.0, ())]
+)
+def test_wrong_shape_q_raises_shape_error(
+    cached_robot: Callable[[str], Robot], bad_q: object, shape: tuple[int, ...]
+) -> None:
+    """mass_matrix with a wrong-shape q raises ShapeError naming q, the expected and got shape."""
+    robot = cached_robot("panda")
+    with pytest.raises(ShapeError) as info:
+        robot.mass_matrix(bad_q)
+    message = str(info.value)
+    assert message.startswith("q ")
+    assert "(7,)" in message and str(shape) in message
+    assert isinstance(info.value, InvalidInput) and isinstance(info.value, ValueError)
+    assert isinstance(info.value, RfelError)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_v_raises(cached_robot: Callable[[str], Robot], bad: float) -> None:
+    """A NaN or infinity in v raises NonFiniteInput naming v and the offending entry."""
+    robot = cached_robot("panda")
+    q, v, a, v_r, a_r = next(states(robot))
+    v[3] = bad
+    for call in (
+        lambda: robot.coriolis_matrix(q, v),
+        lambda: robot.rnea(q, v, a),
+        lambda: robot.regressor(q, v, a),
+        lambda: robot.slotine_li_regressor(q, v, v_r, a_r),
+    ):
+        with pytest.raises(NonFiniteInput) as info:
+            call()
+        assert str(info.value).startswith("v must be finite")
+        assert "entry 3" in str(info.value)
+        assert isinstance(info.value, ValueError)
+
+
+def test_every_slotine_li_argument_is_checked(cached_robot: Callable[[str], Robot]) -> None:
+    """slotine_li_regressor names whichever of q, v, v_r, a_r is wrong (shape or NaN)."""
+    robot = cached_robot("twolink")
+    q, v, _, v_r, a_r = next(states(robot))
+    good = [q, v, v_r, a_r]
+    for k, name in enumerate(("q", "v", "v_r", "a_r")):
+        args = [x.copy() for x in good]
+        args[k] = np.zeros(3)
+        with pytest.raises(ShapeError, match=rf"^{name} must have shape \(2,\)"):
+            robot.slotine_li_regressor(*args)
+        args = [x.copy() for x in good]
+        args[k][1] = np.nan
+        with pytest.raises(NonFiniteInput, match=rf"^{name} must be finite; entry 1"):
+            robot.slotine_li_regressor(*args)
+
+
+@pytest.mark.parametrize(
+    "bad", [["a", "b"], [1 + 2j, 0.0], np.array([1 + 2j, 0.0]), [[1.0], [2.0, 3.0]], None]
+)
+def test_non_numeric_input_raises_invalid_input(
+    cached_robot: Callable[[str], Robot], bad: object
+) -> None:
+    """Strings, complex numbers, ragged lists and None for q raise InvalidInput naming q."""
+    robot = cached_robot("twolink")
+    with pytest.raises(InvalidInput, match=r"^q "):
+        robot.gravity(bad)
