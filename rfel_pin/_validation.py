@@ -89,16 +89,26 @@ def check_vectors_fast(items: tuple[tuple[str, Any, int], ...]) -> None:
 
 def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
     """Return ``value`` as a positive (or, with ``allow_zero``, non-negative) finite float."""
+    valid = "non-negative (>= 0)" if allow_zero else "positive (> 0)"
+    if isinstance(value, bool):  # float(True) == 1.0 would hide a misplaced flag
+        raise InvalidInput(f"{name} must be a {valid} number; got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError) as exc:
-        raise InvalidInput(f"{name} must be a number; got {value!r}") from exc
+        raise InvalidInput(f"{name} must be a {valid} number; got {value!r}") from exc
     if not math.isfinite(x):
-        raise NonFiniteInput(f"{name} must be finite; got {x}")
+        raise NonFiniteInput(f"{name} must be finite and {valid}; got {x}")
     if x < 0 or (x == 0 and not allow_zero):
-        valid = ">= 0" if allow_zero else "> 0"
         raise InvalidInput(f"{name} must be {valid}; got {x}")
     return x
+
+
+def positive_gain(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """:func:`positive` for a scalar controller gain: raises :class:`InvalidGain`."""
+    try:
+        return positive(f"gain {name}", value, allow_zero=allow_zero)
+    except InvalidInput as exc:
+        raise InvalidGain(str(exc)) from None
 
 
 def gain_matrix(name: str, value: Any, n: int, *, allow_zero: bool = False) -> FloatArray:

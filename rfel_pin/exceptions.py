@@ -40,7 +40,7 @@ class UnknownName(RfelError, LookupError):
         self.name = name
         self.valid = tuple(valid)
         shown = ", ".join(self.valid[:40]) + (", ..." if len(self.valid) > 40 else "")
-        message = f"unknown {kind} {name!r}; valid {kind}s: {shown}"
+        message = f"unknown {kind} {name!r}; valid {kind} names: {shown}"
         if hint:
             message += f". {hint}"
         super().__init__(message)
@@ -115,6 +115,15 @@ class SimulationDiverged(RfelError, RuntimeError):
         self.joint = joint
         self.quantity = quantity
         self.result = result
+
+
+class ControllerDiverged(SimulationDiverged):
+    """:meth:`Controller.step <rfel_pin.controllers.Controller.step>` produced a non-finite
+    torque: its learned estimates (``theta_hat``, ``a_hat``) or its signals overflowed.
+
+    Raised instead of returning NaN torques to a user's loop.  ``result`` is ``None``; the
+    controller's state is unusable until :meth:`~rfel_pin.controllers.Controller.reset`.
+    """
 
 
 class MissingDependency(RfelError, ImportError):

@@ -18,6 +18,7 @@ import pinocchio as pin
 
 from .exceptions import (
     FloatingBaseError,
+    InvalidInput,
     JointNotFound,
     RobotFileNotFound,
     RobotLoadError,
@@ -189,7 +190,15 @@ def load_robot(
         RobotLoadError: the URDF is malformed.
         FloatingBaseError: the model has a floating base.
         FrameNotFound / JointNotFound: ``ee_frame`` or a locked joint does not exist.
+        InvalidInput: ``ee_frame`` is not a string, or ``locked_joints`` is a single string.
     """
+    if ee_frame is not None and not isinstance(ee_frame, str):
+        raise InvalidInput(f"ee_frame must be a frame name (a str); got {ee_frame!r}")
+    if isinstance(locked_joints, (str, bytes)):
+        raise InvalidInput(
+            f"locked_joints must be a list of joint names; got the string {locked_joints!r} "
+            f"(did you mean [{locked_joints!r}]?)"
+        )
     name, path, default_ee, default_locked, source = _resolve(spec)
     try:
         model = pin.buildModelFromUrdf(str(path))

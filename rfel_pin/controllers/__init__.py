@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 from ..exceptions import UnknownName
@@ -25,10 +26,24 @@ CONTROLLERS: dict[str, type[Controller]] = {
 
 
 def make_controller(name: str, robot: Robot, *, dt: float, **kwargs: Any) -> Controller:
-    """Build a controller by short name (one of :data:`CONTROLLERS`)."""
+    """Build a controller by short name (one of :data:`CONTROLLERS`).
+
+    Raises:
+        UnknownName: ``name`` is not a known controller, or a keyword is not one of its
+            options (the message lists the valid ones).
+    """
     if name not in CONTROLLERS:
         raise UnknownName("controller", name, CONTROLLERS)
-    return CONTROLLERS[name](robot, dt=dt, **kwargs)
+    cls = CONTROLLERS[name]
+    options = [
+        p.name
+        for p in inspect.signature(cls.__init__).parameters.values()
+        if p.kind is p.KEYWORD_ONLY and p.name != "dt"
+    ]
+    for key in kwargs:
+        if key not in options:
+            raise UnknownName(f"{name} option", key, options)
+    return cls(robot, dt=dt, **kwargs)
 
 
 __all__ = [

@@ -17,6 +17,7 @@ joints work), ``edot = v_d - v``, ``s = edot + Lambda e``, ``v_r = v_d + Lambda 
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any, NamedTuple
 
@@ -25,6 +26,7 @@ import pinocchio as pin
 
 from .. import _validation as check
 from .._validation import FloatArray
+from ..exceptions import ControllerDiverged
 from ..robot import Robot
 
 
@@ -52,6 +54,12 @@ class Controller(ABC):
 
     Subclasses implement :meth:`_compute` (unchecked, called by :meth:`step` and by
     :func:`~rfel_pin.simulation.simulate`) and :meth:`reset`.
+
+    Actuator saturation: after each step, tell the controller whether its torque was
+    clipped with :meth:`report_saturation`; learning controllers freeze their estimates on
+    the step that follows a clipped torque (anti-wind-up; see that method for why freezing
+    beats leaking).  A non-finite torque from :meth:`step` raises
+    :class:`~rfel_pin.exceptions.ControllerDiverged` instead of reaching the actuators.
     """
 
     #: Short name used by the CLI and in tables.
@@ -104,22 +112,81 @@ class Controller(ABC):
             The joint torque [N m], shape ``(nv,)`` (a fresh array).
 
         Raises:
-            ShapeError / NonFiniteInput: an input has a wrong shape or is not finite.
+            ShapeError / NonFiniteInput / InvalidInput: an input has a wrong shape, is not
+                finite or is not numeric (the message names it).
+            ControllerDiverged: the torque came out non-finite (or beyond ~1e154): the
+                learned estimates or the signals overflowed.  Checked with one dot product
+                over the torque, so an estimate that became non-finite during this step's
+                learning update is caught at the next call.  Call :meth:`reset` before
+                using the controller again.
         """
         nq, nv = self._nq, self._nv
         check.check_vectors_fast(
             (("q", q, nq), ("v", v, nv), ("q_d", q_d, nq), ("v_d", v_d, nv), ("a_d", a_d, nv))
         )
-        if not np.isfinite(t):
+        try:
+            t = float(t)
+        except (TypeError, ValueError) as exc:
+            raise check.InvalidInput(f"t must be a number of seconds; got {t!r}") from exc
+        if not math.isfinite(t):
             raise check.NonFiniteInput(f"t must be finite; got {t}")
-        return self._compute(float(t), q, v, q_d, v_d, a_d).copy()
+        tau = self._compute(t, q, v, q_d, v_d, a_d)
+        if not math.isfinite(tau @ tau):  # NaN, infinity or overflow anywhere in tau
+            raise self._divergence(t, tau)
+        return tau.copy()
+
+    def _divergence(self, t: float, tau: FloatArray) -> ControllerDiverged:
+        """The error :meth:`step` raises when it computed the non-finite torque ``tau``."""
+        finite = np.isfinite(tau)
+        joint = int(np.flatnonzero(~finite)[0]) if not finite.all() else int(np.abs(tau).argmax())
+        with np.errstate(over="ignore", invalid="ignore"):
+            estimates = [
+                name
+                for name, value in (("theta_hat", self.theta_hat), ("a_hat", self.a_hat))
+                if not math.isfinite(float(value @ value))  # non-finite, or beyond ~1e154
+            ]
+        if estimates:
+            quantity, cause = "estimate", f"its learned estimate {' and '.join(estimates)} is"
+        else:
+            quantity, cause = "tau", "its torque is"
+        step = max(self.steps - 1, 0)  # _compute has counted the failing step already
+        return ControllerDiverged(
+            f"{type(self).__name__} diverged at step {step} (t = {t:.6g} s): {cause} "
+            f"non-finite or beyond 1e154 (tau on joint {joint} "
+            f"{self.robot._dof_names()[joint]!r} = {tau[joint]:.4g}); call reset() before "
+            f"using it again, and lower the adaptation gains (Gamma, gamma) or check the inputs",
+            step=step,
+            time=t,
+            joint=joint,
+            quantity=quantity,
+        )
 
     def report_saturation(self, saturated: bool) -> None:
         """Tell the controller whether the torque it returned last was clipped by the actuators.
 
-        While saturated, adaptive controllers do not integrate their learning laws (the
-        error then reflects the actuator, not the model: integrating it would wind the
-        estimates up).  :func:`~rfel_pin.simulation.simulate` calls this every step.
+        :func:`~rfel_pin.simulation.simulate` calls this after every step; a user loop with
+        torque limits should too.  The next :meth:`step` still computes its torque, but the
+        learning controllers then **freeze** their adaptation: ``theta_hat`` and ``a_hat``
+        keep their values for that step (the boundary layer ``Phi`` keeps decaying).  The
+        error measured at a step is the response to the torque applied over the previous
+        period, so when that torque was clipped the error reflects the actuator, not the
+        model.
+
+        **Why freeze rather than leak.**  The stability proofs (Theorem 1's (22)-(27),
+        Theorem 2's (32)) assume the commanded torque is applied; while it is clipped the
+        closed loop (12) has an extra term ``tau_applied - tau_cmd`` that no parameter can
+        explain, and the laws (20), (21) would integrate it as model error: the weights and
+        the bound estimate grow, the robust term ``rho_hat`` grows with them, the command
+        saturates harder, and the loop never leaves saturation (wind-up).  Freezing keeps
+        the estimates learned before the clipping, which are the best model available
+        once the actuator is back in range.  A leak (``sigma``-style decay towards
+        ``theta0`` and 0 while saturated) still integrates the wrong error and also forgets
+        what was learned: on the two-link arm started 0.5 rad off with 35 N m limits,
+        freezing leaves saturation after 0.5 s with ``||theta_hat|| <= 2.8`` (``theta0``:
+        2.83) and tracks to 0.15 mm; without freezing, or with a leak of 1 or 10 /s, the run
+        stays saturated for the whole 6 s (``||theta_hat||`` above 1000, 1.1-1.3 m error);
+        only a leak of 100 /s recovers, with ``||theta_hat||`` = 34 and ``rho_hat`` 170 times
+        larger (docs/robustness.md).
         """
         self.saturated = bool(saturated)
 

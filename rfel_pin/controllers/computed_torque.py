@@ -46,6 +46,14 @@ class ComputedTorque(Controller):
         n = robot.nv
         self.K_p = check.gain_matrix("K_p", (sc.kappa / 2) ** 2 if K_p is None else K_p, n)
         self.K_v = check.gain_matrix("K_v", sc.kappa if K_v is None else K_v, n)
+        if model_robot is not None and (
+            not isinstance(model_robot, Robot)
+            or (model_robot.nq, model_robot.nv) != (robot.nq, robot.nv)
+        ):
+            raise check.InvalidInput(
+                f"model_robot must be an rfel_pin.Robot with the same nq={robot.nq} and "
+                f"nv={robot.nv} as robot {robot.name!r}; got {model_robot!r}"
+            )
         self._nominal = (model_robot or robot).model
         self._ndata = self._nominal.createData()
         self._a = np.zeros(n)

@@ -10,7 +10,7 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis, make_basis
-from ..exceptions import InvalidInput
+from ..exceptions import InvalidGain, InvalidInput
 from ..robot import Robot
 from .base import Controller
 from .defaults import RobotScales, default_adaptation_gain, robot_scales
@@ -62,9 +62,15 @@ class LearningController(Controller):
         """A scalar (fast path) or a ``p x p`` SPD adaptation gain."""
         if value is None:
             return float(default_scale)
-        arr = np.asarray(value, dtype=float)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidGain(
+                f"gain {name} must be a positive number or a {self.basis.p}x{self.basis.p} "
+                f"positive-definite matrix; got {value!r}"
+            ) from exc
         if arr.ndim == 0:
-            return check.positive(name, float(arr))
+            return check.positive_gain(name, float(arr))
         return check.gain_matrix(name, arr, self.basis.p)
 
     def _default_gamma(self) -> float:

@@ -36,6 +36,15 @@ class RobustFEL(SlotineLiController):
     word.  ``P = I`` is the paper.  The default ``P = diag(M_ii(q_ref)) / max M_ii`` scales each
     joint's robust torque with its inertia.
 
+    **Saturation.**  While the actuators clip the torque (reported through
+    :meth:`~rfel_pin.controllers.Controller.report_saturation`), the laws (20) and (28) are
+    frozen, ``theta_hat`` and ``a_hat`` alike: the Lyapunov argument (22)-(27) does not hold
+    while the input is clipped, and the error then reflects the actuator, not the model, so
+    integrating it winds both estimates up (``rho_hat`` grows, the command saturates harder).
+    A leak would keep integrating the wrong error and forget what was learned; freezing keeps
+    the last good model for when the actuator is back in range.  ``sigma`` stays a leak
+    towards 0 of ``a_hat`` in normal operation only (28).
+
     **Deviations (optional, documented).**  ``Phi_min`` floors the boundary layer.  With
     ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain
     ``rho_hat^2 P_ii / Phi`` stays below ``c M_ii / dt`` (``c = boundary_gain``, default 0.5),
@@ -85,17 +94,17 @@ class RobustFEL(SlotineLiController):
             robot, dt=dt, basis=basis, theta0=theta0, Lambda=Lambda, K_D=K_D, Gamma=Gamma
         )
         sc = self.scales
-        self.gamma = check.positive("gamma", 2.0 * sc.tau_scale if gamma is None else gamma)
-        self.alpha = check.positive("alpha", alpha)
-        self.Phi0 = check.positive("Phi0", Phi0)
-        self.sigma = check.positive("sigma", sigma, allow_zero=True)
-        self.Phi_min = check.positive("Phi_min", Phi_min, allow_zero=True)
+        self.gamma = check.positive_gain("gamma", 2.0 * sc.tau_scale if gamma is None else gamma)
+        self.alpha = check.positive_gain("alpha", alpha)
+        self.Phi0 = check.positive_gain("Phi0", Phi0)
+        self.sigma = check.positive_gain("sigma", sigma, allow_zero=True)
+        self.Phi_min = check.positive_gain("Phi_min", Phi_min, allow_zero=True)
         self.P = check.gain_matrix("P", sc.P if P is None else P, robot.nv)
         self.a0 = check.vector("a0", a0, 3)
         if (self.a0 < 0).any():
             raise check.InvalidInput(f"a0 must be >= 0 (bounding constants); got {self.a0}")
         self.sampled_boundary = bool(sampled_boundary)
-        self.boundary_gain = check.positive("boundary_gain", boundary_gain)
+        self.boundary_gain = check.positive_gain("boundary_gain", boundary_gain)
         # Phi_eff >= rho^2 * cap keeps rho^2 P_ii / Phi_eff <= c M_ii / dt on every joint
         m_over_p = sc.m / np.maximum(np.diag(self.P), 1e-300)
         self._cap = self.dt / (self.boundary_gain * float(m_over_p.min()))

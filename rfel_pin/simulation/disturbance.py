@@ -21,10 +21,11 @@ class Sinusoids:
     """
 
     def __init__(self, amplitude: Any, omega: Any, phase: Any = 0.0) -> None:
-        self.amplitude = np.atleast_1d(np.asarray(amplitude, dtype=float))
-        n = self.amplitude.size
-        self.omega = check.vector("omega", np.broadcast_to(np.asarray(omega, float), (n,)), n)
-        self.phase = check.vector("phase", np.broadcast_to(np.asarray(phase, float), (n,)), n)
+        amp = np.atleast_1d(np.asarray(amplitude, dtype=float))
+        n = amp.size
+        self.amplitude = check.vector("amplitude", amp, n)
+        self.omega = check.vector("omega", _broadcast("omega", omega, n), n)
+        self.phase = check.vector("phase", _broadcast("phase", phase, n), n)
         self._out = np.zeros(n)
 
     def __call__(self, t: float) -> FloatArray:
@@ -44,8 +45,9 @@ class Step:
     """``d(t) = value`` for ``t >= time``, else 0 [N m]."""
 
     def __init__(self, time: float, value: Any) -> None:
-        self.time = float(time)
-        self.value = np.asarray(value, dtype=float)
+        self.time = check.positive("time", time, allow_zero=True)
+        value = np.atleast_1d(np.asarray(value, dtype=float))
+        self.value = check.vector("value", value, value.size)
         self._zero = np.zeros_like(self.value)
 
     def __call__(self, t: float) -> FloatArray:
@@ -63,7 +65,9 @@ class Noise:
     """
 
     def __init__(self, std: Any, n: int, *, seed: int = 0, hold: float = 1e-3) -> None:
-        self.std = np.broadcast_to(np.asarray(std, dtype=float), (n,)).copy()
+        self.std = check.vector("std", _broadcast("std", std, n), n).copy()
+        if (self.std < 0).any():
+            raise check.InvalidInput(f"std must be >= 0 on every joint; got {self.std.tolist()}")
         self.n, self.seed = n, int(seed)
         self.hold = check.positive("hold", hold)
         self._rng = np.random.default_rng(self.seed)
@@ -84,6 +88,10 @@ class Sum:
     """The sum of several disturbances."""
 
     def __init__(self, *parts: Any) -> None:
+        if not parts or not all(callable(p) for p in parts):
+            raise check.InvalidInput(
+                f"Sum needs one or more disturbances (callables t -> torque); got {parts!r}"
+            )
         self.parts = parts
 
     def __call__(self, t: float) -> FloatArray:
@@ -99,3 +107,13 @@ class Sum:
 def paper_disturbance() -> Sinusoids:
     """``d(t) = [2 sin 3t, cos 5t]`` [N m] (MATH.md section 8; the paper gives no values)."""
     return Sinusoids([2.0, 1.0], [3.0, 5.0], [0.0, math.pi / 2])
+
+
+def _broadcast(name: str, value: Any, n: int) -> FloatArray:
+    """``value`` (a scalar or ``n`` values) as ``n`` floats, or a typed error naming it."""
+    try:
+        return np.broadcast_to(np.asarray(value, dtype=float), (n,))
+    except (TypeError, ValueError) as exc:
+        raise check.InvalidInput(
+            f"{name} must be a number or {n} numbers (one per joint); got {value!r}"
+        ) from exc

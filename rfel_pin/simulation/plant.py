@@ -35,6 +35,11 @@ class Plant:
         torque_limit: ``True`` for the URDF effort limits, ``None``/``False`` for none, or
             explicit per-joint limits [N m].
         v_eps: velocity scale of the Coulomb smoothing [rad/s].
+
+    Raises:
+        InvalidInput: a negative friction, a non-positive torque limit, a ``disturbance``
+            that is not callable or whose ``d(0)`` is not a finite ``(nv,)`` vector (it is
+            called once here to check), or ``robot`` is not a :class:`~rfel_pin.Robot`.
     """
 
     def __init__(
@@ -47,10 +52,19 @@ class Plant:
         torque_limit: Any = True,
         v_eps: float = COULOMB_SMOOTHING,
     ) -> None:
+        if not isinstance(robot, Robot):
+            raise check.InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
         n = robot.nv
+        if disturbance is not None:
+            if not callable(disturbance):
+                raise check.InvalidInput(
+                    f"disturbance must be None or a callable t [s] -> torque [N m] of shape "
+                    f"({n},); got {disturbance!r}"
+                )
+            check.vector("disturbance(0.0)", disturbance(0.0), n)
         self.friction_v = _per_joint("friction_v", friction_v, n)
         self.friction_c = _per_joint("friction_c", friction_c, n)
         self.v_eps = check.positive("v_eps", v_eps)

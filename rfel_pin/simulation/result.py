@@ -163,8 +163,12 @@ class SimulationResult:
         path = Path(path)
         if path.suffix not in (".npz", ".csv"):
             raise InvalidInput(f"result path must end in .npz or .csv; got {str(path)!r}")
-        if not path.parent.exists():
-            raise InvalidInput(f"folder {str(path.parent)!r} of the result path does not exist")
+        if not path.parent.is_dir():
+            raise InvalidInput(
+                f"folder {str(path.parent)!r} of the result path does not exist; create it first"
+            )
+        if path.is_dir():
+            raise InvalidInput(f"result path {str(path)!r} is a folder; give a file name")
         if path.suffix == ".npz":
             buf = io.BytesIO()
             arrays = {name: getattr(self, name) for name in SERIES}
@@ -197,13 +201,31 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SimulationResult:
-        """Read a result written by :meth:`save` as ``.npz``."""
+        """Read a result written by :meth:`save` as ``.npz``.
+
+        Raises:
+            InvalidInput: ``path`` is not an existing ``.npz`` file, or not one written by
+                :meth:`save` (unreadable, truncated, or missing arrays).
+        """
         path = Path(path)
         if path.suffix != ".npz" or not path.is_file():
-            raise InvalidInput(f"expected an existing .npz result file; got {str(path)!r}")
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {name: np.array(z[name]) for name in SERIES}
+            what = "a folder" if path.is_dir() else "missing" if not path.exists() else "a file"
+            raise InvalidInput(
+                f"result path must be an existing .npz file written by SimulationResult.save; "
+                f"got {str(path)!r} ({what})"
+            )
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                missing = [name for name in ("meta", *SERIES) if name not in z.files]
+                if missing:
+                    raise KeyError(f"no array {missing[0]!r}")
+                meta = json.loads(str(z["meta"]))
+                arrays = {name: np.array(z[name]) for name in SERIES}
+        except Exception as exc:  # zip, pickle, JSON and key errors: all mean "not ours"
+            raise InvalidInput(
+                f"result file {str(path)!r} is not a result written by SimulationResult.save "
+                f"({type(exc).__name__}: {exc})"
+            ) from exc
         status = meta.pop("status", "completed")
         return cls(**arrays, meta=meta, status=status)
 
@@ -213,6 +235,8 @@ def _atomic_write(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())  # the data is on disk before the name points at it
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

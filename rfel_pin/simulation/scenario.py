@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 
 from .. import _validation as check
+from ..exceptions import InvalidInput, ShapeError, UnknownName
 from ..robot import Robot
 from .disturbance import Noise, Sinusoids, Sum, paper_disturbance
 from .plant import Plant
@@ -50,8 +51,30 @@ class Scenario:
     payload: float = 0.0
     torque_limit: bool = True
 
+    def __post_init__(self) -> None:
+        """Check every field at once, so a bad scenario fails where it is written."""
+        check.positive("Scenario dt", self.dt)
+        check.positive("Scenario duration", self.duration)
+        for name in ("friction_v", "friction_c"):
+            _non_negative_values(f"Scenario {name}", getattr(self, name))
+        if self.disturbance not in DISTURBANCES:
+            raise UnknownName("disturbance", self.disturbance, DISTURBANCES)
+        check.positive("Scenario disturbance_scale", self.disturbance_scale, allow_zero=True)
+        check.positive("Scenario noise_std", self.noise_std, allow_zero=True)
+        check.positive("Scenario parameter_scale", self.parameter_scale)
+        error = check.positive("Scenario parameter_error", self.parameter_error, allow_zero=True)
+        if error >= 1.0:
+            raise InvalidInput(
+                f"Scenario parameter_error must be in [0, 1) (a relative spread: 0.2 = +-20 %), "
+                f"else a body's mass could become <= 0; got {error}"
+            )
+        check.positive("Scenario payload", self.payload, allow_zero=True)
+
     def with_(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed."""
+        """A copy with some fields changed (checked like the constructor's)."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise UnknownName("Scenario field", unknown[0], [f.name for f in fields(self)])
         return replace(self, **changes)
 
     def true_robot(self, robot: Robot, seed: int = 0) -> Robot:
@@ -73,7 +96,17 @@ class Scenario:
 
     def plant(self, robot: Robot, seed: int = 0) -> Plant:
         """The :class:`Plant` of this scenario for ``robot`` (the controller's model)."""
+        if not isinstance(robot, Robot):
+            raise InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
+        seed = check_seed(seed)
         n = robot.nv
+        for name in ("friction_v", "friction_c"):
+            size = np.size(getattr(self, name))
+            if size not in (1, n):
+                raise ShapeError(
+                    f"Scenario {name} must be a scalar or have {n} entries (one per joint of "
+                    f"{robot.name!r}); got {size} entries"
+                )
         effort = np.where(robot.effort_limit > 0, robot.effort_limit, 1.0)
         fv = np.broadcast_to(np.asarray(self.friction_v, float), (n,))
         fc = np.broadcast_to(np.asarray(self.friction_c, float), (n,))
@@ -88,12 +121,8 @@ class Scenario:
         elif self.disturbance == "relative":
             amp = self.disturbance_scale * effort
             d = Sinusoids(amp, np.resize([3.0, 5.0], n), np.resize([0.0, np.pi / 2], n))
-        elif self.disturbance == "none":
-            d = None
         else:
-            raise check.InvalidInput(
-                f"disturbance must be 'paper', 'relative' or 'none'; got {self.disturbance!r}"
-            )
+            d = None
         if self.noise_std > 0:
             noise = Noise(self.noise_std, n, seed=seed, hold=self.dt)
             d = noise if d is None else Sum(d, noise)
@@ -104,6 +133,30 @@ class Scenario:
             disturbance=d,
             torque_limit=self.torque_limit,
         )
+
+
+#: Values of :attr:`Scenario.disturbance`.
+DISTURBANCES = ("none", "paper", "relative")
+
+
+def check_seed(seed: Any) -> int:
+    """``seed`` as an ``int >= 0`` (what :func:`numpy.random.default_rng` accepts)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidInput(f"seed must be an integer >= 0; got {seed!r}")
+    return int(seed)
+
+
+def _non_negative_values(name: str, value: Any) -> None:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(
+            f"{name} must be a number or one number per joint; got {value!r}"
+        ) from exc
+    if arr.ndim > 1:
+        raise ShapeError(f"{name} must be a scalar or a per-joint vector; got shape {arr.shape}")
+    if not np.isfinite(arr).all() or (arr < 0).any():
+        raise InvalidInput(f"{name} must be finite and >= 0 on every joint; got {value!r}")
 
 
 def paper_scenario(*, friction: bool = True, disturbance: bool = True) -> Scenario:

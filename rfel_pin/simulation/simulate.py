@@ -20,7 +20,7 @@ from ..robot import Robot
 from .observer import Observer
 from .plant import Plant
 from .result import SimulationResult
-from .scenario import Scenario
+from .scenario import Scenario, check_seed
 
 #: ``|v|`` [rad/s] or ``|tau|`` [N m] beyond which a run counts as diverged.
 DIVERGENCE_LIMIT = 1e4
@@ -75,38 +75,44 @@ def simulate(
         The :class:`SimulationResult`.  On Ctrl-C the run stops, warns, and returns what it
         has with ``status="interrupted"``.
     """
-    if not isinstance(robot, Robot):
-        raise InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
-    if not isinstance(controller, Controller):
-        raise InvalidInput(f"controller must be an rfel_pin Controller; got {controller!r}")
-    if controller.robot.nv != robot.nv:
-        raise InvalidInput(
-            f"controller was built for {controller.robot.name!r} (nv={controller.robot.nv}), "
-            f"not for {robot.name!r} (nv={robot.nv})"
-        )
-    if not callable(getattr(trajectory, "sample", None)):
-        raise InvalidInput(f"trajectory must have a sample(t) method; got {trajectory!r}")
+    _check_models(robot, controller, plant, scenario)
     if duration is None:
         if scenario is None:
             raise InvalidInput("give a duration [s] or a scenario that has one")
         duration = scenario.duration
     duration = check.positive("duration", duration)
-    record_every = int(check.positive("record_every", record_every))
-    if on_divergence not in ("raise", "stop"):
-        raise InvalidInput(f"on_divergence must be 'raise' or 'stop'; got {on_divergence!r}")
+    dt = controller.dt
+    n_steps = int(round(duration / dt))
+    if n_steps < 1:
+        raise InvalidInput(
+            f"duration must be at least one control period dt = {dt:g} s; got {duration:g} s"
+        )
+    record_every = _count("record_every", record_every)
+    if on_divergence not in ON_DIVERGENCE:
+        raise InvalidInput(
+            f"on_divergence must be one of {', '.join(map(repr, ON_DIVERGENCE))}; "
+            f"got {on_divergence!r}"
+        )
+    seed = check_seed(seed)
+    if progress is not None and not callable(progress):
+        raise InvalidInput(
+            f"progress must be None or a callable progress(fraction); got {progress!r}"
+        )
+    _check_observers(observers)
+    q_d0 = _check_trajectory(trajectory, robot)
     if plant is None:
         plant = (scenario or Scenario()).plant(robot, seed)
     if lyapunov and not hasattr(controller, "lyapunov"):
-        raise InvalidInput(f"{type(controller).__name__} has no Lyapunov function")
+        raise InvalidInput(
+            f"lyapunov=True needs a controller with a Lyapunov function (RobustFEL, "
+            f"AdaptiveFEL); {type(controller).__name__} has none"
+        )
 
-    dt = controller.dt
-    n_steps = int(round(duration / dt))
-    q_d0 = np.asarray(trajectory.sample(0.0)[0], dtype=float)
     q = q_d0.copy() if q0 is None else check.vector("q0", q0, robot.nq).copy()
     v = np.zeros(robot.nv) if v0 is None else check.vector("v0", v0, robot.nv).copy()
     if substeps is None:
         substeps = plant.auto_substeps(q, dt)
-    substeps = int(check.positive("substeps", substeps))
+    substeps = _count("substeps", substeps)
 
     rec = _Recorder(robot, n_steps // record_every + 1)
     theta_true = _true_parameters(controller, plant) if lyapunov else None
@@ -126,8 +132,6 @@ def simulate(
         "trajectory": repr(trajectory),
     }
     live = list(observers)
-    for obs in list(live):
-        _notify(live, obs, "on_start", robot, trajectory, duration, dt)
 
     fk_model, fk_data, fid = robot.model, robot.model.createData(), robot.ee_frame_id
     compute = controller._compute
@@ -138,6 +142,8 @@ def simulate(
     status, failure = "completed", None
     k = 0
     try:
+        for obs in list(live):
+            _notify(live, obs, "on_start", robot, trajectory, duration, dt)
         for k in range(n_steps + 1):
             t = k * dt
             q_d, v_d, a_d = trajectory.sample(t)
@@ -163,17 +169,20 @@ def simulate(
                     _notify(live, obs, "on_step", k, t, q, x, x_d)
             bad = _diverged(q, v, tau, controller, k)
             if bad is not None:
-                status, failure = "diverged", (k, t, *bad)
+                status, failure = "diverged", (k, t, *bad, {"q": q, "v": v, "tau": tau})
                 break
             if k == n_steps:
                 break
             q, v = advance(q, v, tau, t, dt, substeps)
             if progress is not None and k % tick == 0:
                 progress(k / n_steps)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # Ctrl-C, or raised by an observer or the trajectory
         status = "interrupted"
+        meta["interrupted"] = f"at step {k} (t = {k * dt:.4f} s)"
         warnings.warn(
-            f"simulation interrupted at t = {k * dt:.3f} s; returning the partial result",
+            f"simulation interrupted at step {k} (t = {k * dt:.3f} s); returning the partial "
+            f"result ({rec.n} samples, status 'interrupted')",
+            RuntimeWarning,
             stacklevel=2,
         )
     if progress is not None:
@@ -183,18 +192,90 @@ def simulate(
     for obs in list(live):
         _notify(live, obs, "on_end", result)
     if failure is not None:
-        step, t_fail, quantity, joint = failure
-        message = (
-            f"simulation diverged at step {step} (t = {t_fail:.4f} s): {quantity} "
-            f"{'on joint ' + str(joint) + ' ' if joint is not None else ''}"
-            f"is non-finite or beyond {DIVERGENCE_LIMIT:g}"
-        )
+        step, t_fail, quantity, joint, state = failure
+        message, joint = _divergence_message(robot, step, t_fail, quantity, joint, state)
         meta["failure"] = message
         if on_divergence == "raise":
             raise SimulationDiverged(
                 message, step=step, time=t_fail, joint=joint, quantity=quantity, result=result
             )
     return result
+
+
+#: Values of ``simulate(on_divergence=...)``.
+ON_DIVERGENCE = ("raise", "stop")
+
+_OBSERVER_METHODS = ("on_start", "on_step", "on_end")
+
+
+def _count(name: str, value: Any) -> int:
+    """``value`` as an integer >= 1, or a typed error naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidInput(f"{name} must be an integer >= 1; got {value!r}")
+    return int(value)
+
+
+def _same_arm(a: Robot, b: Robot) -> bool:
+    return a is b or (a.nq == b.nq and a.nv == b.nv and list(a.model.names) == list(b.model.names))
+
+
+def _check_models(robot: Any, controller: Any, plant: Any, scenario: Any) -> None:
+    """The robot, controller, plant and scenario of a run fit together."""
+    if not isinstance(robot, Robot):
+        raise InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
+    if not isinstance(controller, Controller):
+        raise InvalidInput(
+            f"controller must be an rfel_pin Controller (see rfel_pin.controllers); "
+            f"got {controller!r}"
+        )
+    if plant is not None and not isinstance(plant, Plant):
+        raise InvalidInput(f"plant must be None or an rfel_pin Plant; got {plant!r}")
+    arms = [("controller", controller.robot)] + ([("plant", plant.robot)] if plant else [])
+    for owner, other in arms:
+        if not _same_arm(other, robot):
+            raise InvalidInput(
+                f"{owner} was built for robot {other.name!r} (nq={other.nq}, nv={other.nv}, "
+                f"joints {other.joint_names}), not for {robot.name!r} (nq={robot.nq}, "
+                f"nv={robot.nv}, joints {robot.joint_names}); build it for the simulated robot"
+            )
+    if scenario is not None and not isinstance(scenario, Scenario):
+        raise InvalidInput(f"scenario must be None or an rfel_pin Scenario; got {scenario!r}")
+
+
+def _check_trajectory(trajectory: Any, robot: Robot) -> FloatArray:
+    """``q_d(0)`` after checking that ``trajectory.sample(0.0)`` fits ``robot``."""
+    if not callable(getattr(trajectory, "sample", None)):
+        raise InvalidInput(
+            f"trajectory must have a sample(t) method returning (q_d, v_d, a_d); got {trajectory!r}"
+        )
+    owner = getattr(trajectory, "robot", None)
+    if isinstance(owner, Robot) and not _same_arm(owner, robot):
+        raise InvalidInput(
+            f"trajectory was built for robot {owner.name!r} (nq={owner.nq}, nv={owner.nv}), "
+            f"not for {robot.name!r} (nq={robot.nq}, nv={robot.nv})"
+        )
+    try:
+        q_d, v_d, a_d = trajectory.sample(0.0)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(
+            f"trajectory.sample(0.0) must return (q_d, v_d, a_d); it raised {exc!r}"
+        ) from exc
+    check.vector("trajectory.sample(0.0) q_d", q_d, robot.nq)
+    check.vector("trajectory.sample(0.0) v_d", v_d, robot.nv)
+    check.vector("trajectory.sample(0.0) a_d", a_d, robot.nv)
+    return np.array(q_d, dtype=float)
+
+
+def _check_observers(observers: Any) -> None:
+    if isinstance(observers, (str, bytes)) or not isinstance(observers, Sequence):
+        raise InvalidInput(f"observers must be a list of observers; got {observers!r}")
+    for obs in observers:
+        missing = [m for m in _OBSERVER_METHODS if not callable(getattr(obs, m, None))]
+        if missing:
+            raise InvalidInput(
+                f"observer {obs!r} lacks the method(s) {', '.join(missing)}; an observer "
+                f"implements on_start, on_step and on_end (see rfel_pin.simulation.Observer)"
+            )
 
 
 def _diverged(
@@ -212,6 +293,46 @@ def _diverged(
         if not math.isfinite(w) or not math.isfinite(controller.rho_hat):
             return "estimate", None
     return None
+
+
+def _divergence_message(
+    robot: Robot,
+    step: int,
+    t: float,
+    quantity: str,
+    joint: int | None,
+    state: dict[str, FloatArray],
+) -> tuple[str, int | None]:
+    """What diverged, where and when, in words, and the joint (for :class:`SimulationDiverged`)."""
+    what = {"q": "configuration q", "v": "velocity v", "tau": "torque tau"}.get(quantity, "")
+    if quantity in state:
+        arr = state[quantity]
+        if joint is None:  # the norm is too large but no single entry is
+            joint = int(np.abs(np.nan_to_num(arr, nan=np.inf)).argmax())
+        name = _joint_of(robot, joint, configuration=quantity == "q")
+        detail = (
+            f"{what} on joint {joint} ({name!r}) is {arr[joint]:.4g}, non-finite or beyond "
+            f"{DIVERGENCE_LIMIT:g} [rad, rad/s or N m]"
+        )
+    else:
+        detail = "a learned estimate (theta_hat or rho_hat) is non-finite"
+    message = (
+        f"simulation diverged at step {step} (t = {t:.4f} s): {detail}; the partial result "
+        f"up to that step is attached (SimulationDiverged.result, or on_divergence='stop'). "
+        f"Lower the gains or the control period dt"
+    )
+    return message, joint
+
+
+def _joint_of(robot: Robot, index: int, *, configuration: bool) -> str:
+    """Name of the joint owning entry ``index`` of ``q`` (``configuration``) or of ``v``."""
+    model = robot.model
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        start, size = (joint.idx_q, joint.nq) if configuration else (joint.idx_v, joint.nv)
+        if start <= index < start + size:
+            return str(model.names[j])
+    return "?"
 
 
 def _notify(live: list[Any], obs: Any, method: str, *args: Any) -> None:
