@@ -17,6 +17,7 @@ from ..bases import Basis, ColumnSubset, PinocchioBasis, Table1Basis
 from ..controllers.base import Controller
 from ..exceptions import InvalidInput, SimulationDiverged
 from ..robot import Robot
+from ..trajectories.base import Trajectory
 from .observer import Observer
 from .plant import Plant
 from .result import SimulationResult
@@ -116,6 +117,7 @@ def simulate(
 
     rec = _Recorder(robot, n_steps // record_every + 1)
     theta_true = _true_parameters(controller, plant) if lyapunov else None
+    reference = _Reference(trajectory, dt)
     cartesian = getattr(trajectory, "cartesian", None)
     meta = {
         "robot": robot.name,
@@ -136,7 +138,7 @@ def simulate(
     fk_model, fk_data, fid = robot.model, robot.model.createData(), robot.ee_frame_id
     compute = controller._compute
     advance = plant.advance
-    saturate = plant.saturate
+    saturate = plant._saturate  # into a buffer: recorded (copied) and used before the next step
     report = controller.report_saturation
     tick = max(1, n_steps // 100)
     status, failure = "completed", None
@@ -146,7 +148,7 @@ def simulate(
             _notify(live, obs, "on_start", robot, trajectory, duration, dt)
         for k in range(n_steps + 1):
             t = k * dt
-            q_d, v_d, a_d = trajectory.sample(t)
+            q_d, v_d, a_d = reference.sample(k)
             record = k % record_every == 0
             lyap = math.nan
             if record and theta_true is not None:
@@ -160,7 +162,7 @@ def simulate(
                 pin.forwardKinematics(fk_model, fk_data, q)
                 x = pin.updateFramePlacement(fk_model, fk_data, fid).translation
                 if cartesian is not None:
-                    x_d = cartesian(t)
+                    x_d = reference.cartesian(k)
                 else:
                     pin.forwardKinematics(fk_model, fk_data, q_d)
                     x_d = pin.updateFramePlacement(fk_model, fk_data, fid).translation
@@ -284,12 +286,11 @@ def _diverged(
     """``(quantity, joint)`` when the state, torque or (every 64 steps) an estimate diverged."""
     limit2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT
     for name, arr in (("v", v), ("tau", tau), ("q", q)):
-        x = float(arr @ arr)
-        if not x < limit2:  # also catches NaN
+        if not arr.dot(arr) < limit2:  # also catches NaN
             bad = ~np.isfinite(arr) | (np.abs(arr) > DIVERGENCE_LIMIT)
             return name, int(np.flatnonzero(bad)[0]) if bad.any() else None
     if k % 64 == 0 and controller.theta_hat.size:
-        w = float(controller.theta_hat @ controller.theta_hat)
+        w = float(controller.theta_hat.dot(controller.theta_hat))
         if not math.isfinite(w) or not math.isfinite(controller.rho_hat):
             return "estimate", None
     return None
@@ -368,32 +369,74 @@ def _true_in_basis(basis: Basis, plant: Plant) -> FloatArray:
     return np.asarray(basis.nominal(), dtype=float)
 
 
+class _Reference:
+    """The trajectory's ``(q_d, v_d, a_d)`` and ``x_d`` at the control times ``k dt``.
+
+    An rfel_pin :class:`~rfel_pin.trajectories.Trajectory` is sampled by chunks of steps
+    with ``sample_many`` and ``cartesian_many`` (its contract: :meth:`sample` and
+    :meth:`cartesian` stacked), which costs a fraction of one call per step; any other
+    object with a ``sample(t)`` method is called once per step.
+    """
+
+    CHUNK = 256
+
+    def __init__(self, trajectory: Any, dt: float) -> None:
+        self.trajectory = trajectory
+        self.dt = dt
+        self.bulk = isinstance(trajectory, Trajectory)
+        self.start = self.stop = 0
+        self.rows: tuple[Any, ...] = ()
+        self.x_rows: Any = None
+
+    def sample(self, k: int) -> Any:
+        """``(q_d, v_d, a_d)`` at step ``k`` (views of a chunk: read, do not keep)."""
+        if not self.bulk:
+            return self.trajectory.sample(k * self.dt)
+        if not self.start <= k < self.stop:
+            self._fill(k)
+        i = k - self.start
+        q_d, v_d, a_d = self.rows
+        return q_d[i], v_d[i], a_d[i]
+
+    def cartesian(self, k: int) -> Any:
+        """``x_d`` at step ``k`` from the trajectory's ``cartesian`` (which may be ``None``)."""
+        if not self.bulk:
+            return self.trajectory.cartesian(k * self.dt)
+        if not self.start <= k < self.stop:
+            self._fill(k)
+        return None if self.x_rows is None else self.x_rows[k - self.start]
+
+    def _fill(self, k: int) -> None:
+        ts = np.arange(k, k + self.CHUNK) * self.dt  # the floats k * dt of the loop
+        self.rows = tuple(self.trajectory.sample_many(ts))
+        self.x_rows = self.trajectory.cartesian_many(ts)
+        self.start, self.stop = k, k + self.CHUNK
+
+
 class _Recorder:
-    """Preallocated arrays filled one sample at a time."""
+    """Preallocated arrays filled one sample at a time.
+
+    The vector signals of a sample go into one row of one array (a single ``concatenate``)
+    and the scalars into lists; :meth:`result` splits them into the named arrays.
+    """
+
+    _VECTORS = ("q", "v", "q_d", "v_d", "e", "x", "x_d", "tau", "tau_pd", "tau_nn", "tau_r", "s")
 
     def __init__(self, robot: Robot, capacity: int) -> None:
         nq, nv = robot.nq, robot.nv
         self.model = robot.model
         self.n = 0
-        z = np.zeros
-        self.a: dict[str, FloatArray] = {
-            "t": z(capacity),
-            "q": z((capacity, nq)),
-            "v": z((capacity, nv)),
-            "q_d": z((capacity, nq)),
-            "v_d": z((capacity, nv)),
-            "e": z((capacity, nv)),
-            "x": z((capacity, 3)),
-            "x_d": z((capacity, 3)),
-            "tau": z((capacity, nv)),
-            "tau_pd": z((capacity, nv)),
-            "tau_nn": z((capacity, nv)),
-            "tau_r": z((capacity, nv)),
-            "s": z((capacity, nv)),
-            "rho_hat": z(capacity),
-            "Phi": z(capacity),
-            "weight_norm": z(capacity),
-            "lyapunov": np.full(capacity, np.nan),
+        widths = {"q": nq, "q_d": nq, "x": 3, "x_d": 3}
+        self._columns: dict[str, slice] = {}
+        start = 0
+        for name in self._VECTORS:
+            width = widths.get(name, nv)
+            self._columns[name] = slice(start, start + width)
+            start += width
+        self._rows = np.zeros((capacity, start))
+        self._no_x = np.full(3, np.nan)  # x_d of a trajectory whose cartesian(t) is None
+        self._scalars: dict[str, list[float]] = {
+            name: [] for name in ("t", "rho_hat", "Phi", "weight_norm", "lyapunov")
         }
 
     def add(
@@ -409,29 +452,23 @@ class _Recorder:
         c: Controller,
         lyap: float,
     ) -> None:
-        i, a = self.n, self.a
-        a["t"][i] = t
-        a["q"][i] = q
-        a["v"][i] = v
-        a["q_d"][i] = q_d
-        a["v_d"][i] = v_d
-        a["e"][i] = c.e
-        a["x"][i] = x
-        a["x_d"][i] = x_d
-        a["tau"][i] = tau
-        a["tau_pd"][i] = c.tau_pd
-        a["tau_nn"][i] = c.tau_nn
-        a["tau_r"][i] = c.tau_r
-        a["s"][i] = c.s
-        a["rho_hat"][i] = c.rho_hat
-        a["Phi"][i] = getattr(c, "Phi_eff", c.Phi)
+        i = self.n
+        if x_d is None:
+            x_d = self._no_x
+        vectors = (q, v, q_d, v_d, c.e, x, x_d, tau, c.tau_pd, c.tau_nn, c.tau_r, c.s)
+        np.concatenate(vectors, out=self._rows[i])
+        sc = self._scalars
+        sc["t"].append(t)
+        sc["rho_hat"].append(c.rho_hat)
+        sc["Phi"].append(getattr(c, "Phi_eff", c.Phi))
         th = c.theta_hat
-        a["weight_norm"][i] = math.sqrt(float(th @ th)) if th.size else 0.0
-        a["lyapunov"][i] = lyap
+        sc["weight_norm"].append(math.sqrt(float(th.dot(th))) if th.size else 0.0)
+        sc["lyapunov"].append(lyap)
         self.n = i + 1
 
     def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
         n = self.n
-        return SimulationResult(
-            **{k: v[:n].copy() for k, v in self.a.items()}, meta=meta, status=status
-        )
+        arrays = {name: self._rows[:n, cols].copy() for name, cols in self._columns.items()}
+        for name, values in self._scalars.items():
+            arrays[name] = np.array(values[:n], dtype=float)
+        return SimulationResult(**arrays, meta=meta, status=status)
