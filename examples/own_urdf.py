@@ -36,7 +36,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("joints:", ", ".join(robot.joint_names))
     trajectory = CircleTrajectory(robot)  # a circle where this arm is well conditioned
     print(trajectory)
-    scenario = robustness_scenario()  # parameters +-20 % off, friction 1 % of effort limits
+    scenario = robustness_scenario()  # parameters +-20 % off, friction scaled to each joint
     controller = RobustFEL(robot, dt=scenario.dt)
 
     observers = []

@@ -1,8 +1,8 @@
 """A Franka Panda draws a circle under robust FEL, with a plant that is not its model.
 
-The circle is the default one of :class:`~rfel_pin.trajectories.CircleTrajectory` (in the
-arm's best-conditioned vertical plane); the plant has inertial parameters +-20 % off, friction
-relative to the joints' effort limits, and a 0.5 kg payload the controller does not know of.
+The circle is the default one of :class:`~rfel_pin.trajectories.CircleTrajectory` (in a
+well-conditioned plane of the arm); the plant has inertial parameters +-20 % off, friction
+scaled to each joint, and a 0.5 kg payload the controller does not know of.
 The run is shown live in Meshcat unless ``--no-viz``; ``--html FILE`` writes a replay.
 
     python examples/panda_circle.py --no-viz --duration 4 --html panda.html

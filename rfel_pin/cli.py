@@ -188,10 +188,11 @@ _SIMULATE_EPILOG = """examples:
   rfel-pin simulate twolink --controller fel --basis table1-no-phi8 --gain eta=0.5
   rfel-pin simulate robots/threelink.urdf --gain K_D=5,3,1 --html replay.html --plot figs/
 
-The trajectory is the paper's circle, eq. (36), for twolink and a default circle in the arm's
-best-conditioned vertical plane otherwise.  twolink runs the paper's plant (F_v = 2 N m s/rad,
-F_c = 1.5 N m, d(t) = [2 sin 3t, cos 5t] N m); other arms get friction relative to their effort
-limits (F_v 1 %/(rad/s), F_c 1 %) and, with --disturbance, sinusoids of 2 % of those limits.
+The trajectory is the paper's circle, eq. (36), for twolink and otherwise a default circle
+where the arm is well conditioned (see CircleTrajectory).  twolink runs the paper's plant
+(F_v = 2 N m s/rad, F_c = 1.5 N m, d(t) = [2 sin 3t, cos 5t] N m); other arms get the friction
+of robustness_scenario(), scaled to each joint, without its parameter errors, and with
+--disturbance sinusoids of 2 % of their effort limits.
 """
 
 _COMPARE_EPILOG = """examples:
