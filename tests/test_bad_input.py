@@ -357,3 +357,50 @@ def test_builtin_bases_still_catch_the_errors(ctx: SimpleNamespace) -> None:
         load_robot("nosuch")
     with pytest.raises(FileNotFoundError):
         load_robot(Path("/no/such/arm.urdf"))
+
+
+# ---------------------------------------------------------------------------- the CLI
+CLI_CASES = [
+    ("cli-unknown-robot", ["simulate", "nosuch"], ("unknown robot 'nosuch'", "twolink")),
+    ("cli-missing-urdf", ["simulate", "/no/such/arm.urdf"], ("/no/such/arm.urdf", "not exist")),
+    ("cli-malformed-urdf", ["simulate", "{folder}/malformed.urdf"], ("malformed.urdf", "parse")),
+    ("cli-floating-base", ["simulate", "{folder}/floating.urdf"], ("floating base", "fixed")),
+    ("cli-dt-zero", ["simulate", "twolink", "--dt", "0"], ("--dt", "> 0")),
+    ("cli-duration-negative", ["simulate", "twolink", "--duration", "-1"], ("--duration", "> 0")),
+    ("cli-unknown-controller", ["simulate", "twolink", "--controller", "mpc"],
+     ("'mpc'", "robust_fel")),
+    ("cli-unknown-basis", ["simulate", "twolink", "--basis", "neural"], ("'neural'", "table1")),
+    ("cli-negative-gain", ["simulate", "twolink", "--gain", "K_D=-1"], ("K_D", "positive")),
+    ("cli-negative-sigma", ["simulate", "twolink", "--gain", "sigma=-0.1"],
+     ("sigma", "non-negative")),
+    ("cli-unknown-gain", ["simulate", "twolink", "--gain", "K_x=1"], ("K_x", "K_D")),
+    ("cli-bad-save-suffix", ["simulate", "twolink", "--save", "{folder}/run.txt"],
+     ("run.txt", ".npz", ".csv")),
+    ("cli-negative-payload", ["simulate", "twolink", "--payload", "-1"], ("--payload", ">= 0")),
+    ("cli-param-error-too-big", ["compare", "twolink", "--param-error", "2"],
+     ("--param-error", "[0, 1)")),
+    ("cli-unknown-command", ["simulat"], ("'simulat'", "simulate")),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"), [c[1:] for c in CLI_CASES], ids=[c[0] for c in CLI_CASES]
+)
+def test_cli_bad_input_exits_2_with_one_line(
+    argv: list[str],
+    words: tuple[str, ...],
+    ctx: SimpleNamespace,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``rfel-pin`` returns 2 and prints one ``rfel-pin: error:`` line naming the input."""
+    cli = pytest.importorskip("rfel_pin.cli")
+    before = sorted(p.name for p in ctx.folder.iterdir())
+    code = cli.main([a.format(folder=ctx.folder) for a in argv])
+    out, err = capsys.readouterr()
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rfel-pin: error: "), err
+    assert "Traceback" not in out + err
+    missing = [w for w in words if w not in lines[0]]
+    assert not missing, f"message lacks {missing}: {lines[0]}"
+    assert sorted(p.name for p in ctx.folder.iterdir()) == before  # nothing written

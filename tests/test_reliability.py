@@ -395,6 +395,9 @@ def test_a_failing_overwrite_keeps_the_old_file(
         def __exit__(self, *exc: Any) -> None:
             self.fh.close()
 
+        def fileno(self) -> int:
+            return int(self.fh.fileno())
+
         def write(self, data: bytes) -> None:
             self.fh.write(data[: len(data) // 2])
             raise OSError("no space left on device")
@@ -407,3 +410,14 @@ def test_a_failing_overwrite_keeps_the_old_file(
     assert target.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]
     assert SimulationResult.load(target).n_samples == short_result.n_samples
+
+
+def test_saved_files_get_the_usual_permissions(
+    short_result: SimulationResult, tmp_path: Path
+) -> None:
+    """The temporary file's private mode (0600) is not passed on to the result file."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    for name in ("run.npz", "run.csv"):
+        mode = short_result.save(tmp_path / name).stat().st_mode & 0o777
+        assert mode == 0o666 & ~umask

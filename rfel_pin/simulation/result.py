@@ -230,10 +230,18 @@ class SimulationResult:
         return cls(**arrays, meta=meta, status=status)
 
 
+def _default_mode() -> int:
+    """The mode ``open()`` gives a new file: ``0o666`` less the process's umask."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), _default_mode())  # mkstemp made it private (0600)
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())  # the data is on disk before the name points at it

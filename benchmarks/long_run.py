@@ -1,0 +1,292 @@
+"""Long runs of RobustFEL: are the estimates, the error and the memory bounded over 600 s?
+
+Two cases, each with the library's default gains and a chosen ``sigma``:
+
+* ``twolink``: the paper's scenario (friction, ``d(t) = [2 sin 3t, cos 5t]``) on the paper's
+  circle (:func:`~rfel_pin.simulation.paper_scenario`);
+* ``panda``: :func:`~rfel_pin.simulation.robustness_scenario` (parameters +-20 %, friction)
+  plus a persistent disturbance, ``disturbance="relative", disturbance_scale=0.02`` (2 % of
+  each joint's effort limit at 3 and 5 rad/s), on the default circle.
+
+Every ``--report-every`` simulated seconds an observer prints the largest ``||theta_hat||``
+so far, ``a_hat``, ``rho_hat``, the Cartesian RMS error over the last trajectory period, the
+fraction of saturated steps, and the memory: peak RSS (``getrusage``), current RSS, the bytes
+of the result recorder filled so far (it is preallocated and the OS commits its pages as they
+are written, so RSS grows by that much by design) and, with ``--tracemalloc``, the Python heap.
+
+Examples::
+
+    .venv/bin/python benchmarks/long_run.py --robot twolink --sigma 0.01
+    .venv/bin/python benchmarks/long_run.py --robot panda --sigma 0 --json panda_sigma0.json
+
+A run of 600 s takes minutes (twolink) to tens of minutes (panda): start it with ``nohup``.
+Ctrl-C stops it cleanly: :func:`~rfel_pin.simulation.simulate` returns the partial result and
+the summary is printed for what was run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import sys
+import time
+import tracemalloc
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from rfel_pin import Robot, load_robot
+from rfel_pin.controllers import RobustFEL
+from rfel_pin.simulation import (
+    Scenario,
+    SimulationResult,
+    paper_scenario,
+    robustness_scenario,
+    simulate,
+)
+from rfel_pin.simulation.result import SERIES
+from rfel_pin.trajectories import CircleTrajectory
+
+
+def case(name: str) -> tuple[Robot, CircleTrajectory, Scenario]:
+    """The robot, trajectory and scenario of a named case."""
+    robot = load_robot(name)
+    if name == "twolink":
+        return robot, CircleTrajectory.paper(robot), paper_scenario()
+    scenario = robustness_scenario().with_(
+        name="robustness+disturbance", disturbance="relative", disturbance_scale=0.02
+    )
+    return robot, CircleTrajectory(robot), scenario
+
+
+def rss_mib() -> float:
+    """Current resident set size [MiB] (Linux ``/proc``; NaN elsewhere)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            pages = int(fh.read().split()[1])
+    except OSError:
+        return math.nan
+    return pages * resource.getpagesize() / 2**20
+
+
+def peak_rss_mib() -> float:
+    """Peak resident set size of this process so far [MiB] (``ru_maxrss`` is in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+class Monitor:
+    """Observer printing the state of the estimates, the error and the memory periodically.
+
+    Args:
+        controller: the RobustFEL being run (read, never modified).
+        period: trajectory period [s]: the window of the "last-period" RMS.
+        report_every: simulated seconds between reports.
+        row_bytes: bytes of one recorded sample (the recorder's growth per sample).
+        effort: the plant's torque limits, to count saturated samples.
+        record_every: the simulation's ``record_every`` (``on_step`` comes that often).
+    """
+
+    def __init__(
+        self,
+        controller: RobustFEL,
+        period: float,
+        report_every: float,
+        row_bytes: int,
+        effort: np.ndarray,
+        record_every: int,
+    ) -> None:
+        self.c = controller
+        self.period = period
+        self.window = max(1, int(round(period / (controller.dt * record_every))))
+        self.report_every = report_every
+        self.row_bytes = row_bytes
+        self.effort = effort
+        self.rows: list[dict[str, Any]] = []
+        self.max_theta = 0.0
+        self.max_a = np.zeros(3)
+        self.max_rho = 0.0
+        self.samples = 0
+        self.saturated = 0
+        self._err2: deque[float] = deque()
+        #: heap snapshots at the first and the last report (``--tracemalloc``): what grew
+        self.first_snapshot: tracemalloc.Snapshot | None = None
+        self.last_snapshot: tracemalloc.Snapshot | None = None
+        self._next = report_every
+        self._wall0 = time.perf_counter()
+
+    def on_start(self, robot: Any, trajectory: Any, duration: float, dt: float) -> None:
+        self._wall0 = time.perf_counter()
+
+    def on_step(self, k: int, t: float, q: Any, x: Any, x_d: Any) -> None:
+        c = self.c
+        self.samples += 1
+        self.max_theta = max(self.max_theta, c.weight_norm)
+        np.maximum(self.max_a, c.a_hat, out=self.max_a)
+        self.max_rho = max(self.max_rho, c.rho_hat)
+        if (np.abs(c.tau) > self.effort).any():
+            self.saturated += 1
+        d = x_d - x
+        self._err2.append(float(d @ d))
+        if len(self._err2) > self.window:
+            self._err2.popleft()
+        if t + 1e-9 >= self._next:
+            self._next += self.report_every
+            self.report(t)
+
+    def report(self, t: float) -> None:
+        c = self.c
+        traced = tracemalloc.get_traced_memory() if tracemalloc.is_tracing() else (0, 0)
+        row = {
+            "t": round(t, 6),
+            "wall_s": round(time.perf_counter() - self._wall0, 1),
+            "max_theta_norm": self.max_theta,
+            "theta_norm": c.weight_norm,
+            "a_hat": c.a_hat.tolist(),
+            "max_a_hat": self.max_a.tolist(),
+            "rho_hat": c.rho_hat,
+            "max_rho_hat": self.max_rho,
+            "rms_last_period_mm": 1e3 * math.sqrt(sum(self._err2) / len(self._err2)),
+            "saturated_fraction": self.saturated / self.samples,
+            "peak_rss_mib": peak_rss_mib(),
+            "rss_mib": rss_mib(),
+            "recorder_mib": self.samples * self.row_bytes / 2**20,
+            "heap_mib": traced[0] / 2**20,
+            "heap_peak_mib": traced[1] / 2**20,
+        }
+        self.rows.append(row)
+        if tracemalloc.is_tracing():
+            snap = tracemalloc.take_snapshot()
+            self.first_snapshot = self.first_snapshot or snap
+            self.last_snapshot = snap
+        a = ", ".join(f"{v:.3g}" for v in row["a_hat"])
+        print(
+            f"t = {t:6.0f} s  wall {row['wall_s']:7.1f} s  max|theta| {self.max_theta:8.4g}  "
+            f"|theta| {row['theta_norm']:8.4g}  a_hat [{a}]  rho {row['rho_hat']:7.3g}  "
+            f"rms(last {self.period:g} s) {row['rms_last_period_mm']:8.4f} mm  "
+            f"sat {row['saturated_fraction']:.3f}  RSS {row['rss_mib']:6.1f} MiB "
+            f"(peak {row['peak_rss_mib']:6.1f}, recorder {row['recorder_mib']:5.1f}"
+            + (f", heap {row['heap_mib']:5.1f}/{row['heap_peak_mib']:5.1f}" if traced[1] else "")
+            + ")",
+            flush=True,
+        )
+
+    def on_end(self, result: SimulationResult) -> None:
+        """A last report if the run ended between two report times (interrupted, diverged)."""
+        if self.samples and (not self.rows or self.rows[-1]["t"] < result.t[-1] - 1e-9):
+            self.report(float(result.t[-1]))
+
+
+def row_bytes(robot: Robot) -> int:
+    """Bytes of one recorded sample: every per-step series of a SimulationResult."""
+    widths = {"q": robot.nq, "q_d": robot.nq, "x": 3, "x_d": 3}
+    scalars = {"t", "rho_hat", "Phi", "weight_norm", "lyapunov"}
+    return 8 * sum(1 if n in scalars else widths.get(n, robot.nv) for n in SERIES)
+
+
+def heap_growth(
+    before: tracemalloc.Snapshot, after: tracemalloc.Snapshot, top: int = 6
+) -> list[str]:
+    """Where the Python heap grew from ``before`` to ``after``: the largest sites."""
+    keep = [tracemalloc.Filter(False, tracemalloc.__file__)]
+    stats = after.filter_traces(keep).compare_to(before.filter_traces(keep), "traceback")
+    lines = []
+    for stat in stats[:top]:
+        frames = " <- ".join(
+            f"{f.filename.rsplit('/', 1)[-1]}:{f.lineno}" for f in reversed(stat.traceback)
+        )
+        lines.append(
+            f"{stat.size_diff / 2**20:+.2f} MiB in {stat.count_diff:+d} blocks at {frames}"
+        )
+    total = sum(s.size_diff for s in stats) / 2**20
+    lines.append(f"{total:+.2f} MiB in all")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robot", choices=("twolink", "panda"), default="twolink")
+    parser.add_argument("--sigma", type=float, default=0.01, help="sigma-modification [1/s]")
+    parser.add_argument("--duration", type=float, default=600.0, help="simulated time [s]")
+    parser.add_argument("--report-every", type=float, default=60.0, help="[s] between reports")
+    parser.add_argument("--record-every", type=int, default=10, help="keep every k-th step")
+    parser.add_argument("--tracemalloc", action="store_true", help="also trace the heap")
+    parser.add_argument("--json", help="write the reports and the summary to this file")
+    args = parser.parse_args(argv)
+
+    robot, trajectory, scenario = case(args.robot)
+    ctrl = RobustFEL(robot, dt=scenario.dt, sigma=args.sigma)
+    plant = scenario.plant(robot, seed=0)
+    limit = plant.torque_limit if plant.torque_limit is not None else np.full(robot.nv, np.inf)
+    period = float(trajectory.period or 2.0)
+    monitor = Monitor(ctrl, period, args.report_every, row_bytes(robot), limit, args.record_every)
+    expected = (args.duration / scenario.dt / args.record_every + 1) * row_bytes(robot) / 2**20
+    print(f"{args.robot}: {scenario.name}, {ctrl!r}", flush=True)
+    print(
+        f"{args.duration:g} s at dt = {scenario.dt:g} s, record_every = {args.record_every} "
+        f"(recorder {expected:.1f} MiB at the end); RSS before: {rss_mib():.1f} MiB",
+        flush=True,
+    )
+    if args.tracemalloc:
+        tracemalloc.start(2)
+    wall = time.perf_counter()
+    result = simulate(
+        robot,
+        ctrl,
+        trajectory,
+        args.duration,
+        plant=plant,
+        scenario=scenario,
+        record_every=args.record_every,
+        observers=[monitor],
+        on_divergence="stop",
+    )
+    wall = time.perf_counter() - wall
+    rows = monitor.rows
+    first = rows[0] if rows else {}
+    last = rows[-1] if rows else {}
+    a_t = np.array([r["a_hat"] for r in rows]) if rows else np.zeros((0, 3))
+    drift = (
+        ((a_t[-1] - a_t[0]) / (rows[-1]["t"] - rows[0]["t"])).tolist() if len(rows) > 1 else None
+    )
+    summary = {
+        "robot": args.robot,
+        "scenario": scenario.name,
+        "sigma": args.sigma,
+        "duration": args.duration,
+        "status": result.status,
+        "wall_s": round(wall, 1),
+        "steps_per_s": round(args.duration / scenario.dt / wall, 1),
+        "max_theta_norm": monitor.max_theta,
+        "theta0_norm": float(np.linalg.norm(ctrl.theta0)),
+        "max_a_hat": monitor.max_a.tolist(),
+        "max_rho_hat": monitor.max_rho,
+        "rms_last_period_mm_first": first.get("rms_last_period_mm"),
+        "rms_last_period_mm_last": last.get("rms_last_period_mm"),
+        "max_rms_last_period_mm": max((r["rms_last_period_mm"] for r in rows), default=None),
+        "a_hat_drift_per_s": drift,
+        "peak_rss_mib_first_report": first.get("peak_rss_mib"),
+        "peak_rss_mib_last_report": last.get("peak_rss_mib"),
+        "rss_minus_recorder_mib_first": (first["rss_mib"] - first["recorder_mib"])
+        if rows
+        else None,
+        "rss_minus_recorder_mib_last": (last["rss_mib"] - last["recorder_mib"]) if rows else None,
+        "heap_mib_first": first.get("heap_mib"),
+        "heap_mib_last": last.get("heap_mib"),
+        "saturated_fraction": last.get("saturated_fraction"),
+    }
+    if monitor.first_snapshot is not None and monitor.last_snapshot is not None:
+        summary["heap_growth_top_sites"] = heap_growth(
+            monitor.first_snapshot, monitor.last_snapshot
+        )
+    print(json.dumps(summary, indent=1), flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"summary": summary, "reports": rows}, fh, indent=1)
+    return 0 if result.status == "completed" else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
