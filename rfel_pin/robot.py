@@ -38,6 +38,20 @@ def smooth_sign(v: FloatArray, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
     return np.tanh(v / v_eps)
 
 
+#: Up to this many joints the polarization vectors are computed on Python floats, which
+#: there costs less than three numpy calls.
+_SCALAR_MAX_DOF = 3
+
+
+def _polarize_floats(v: FloatArray, w: FloatArray, u: FloatArray, d: FloatArray) -> None:
+    """Write ``u = (v + w) / 2`` and ``d = u - w`` (``= (v - w) / 2``) into the buffers."""
+    vl, wl = v.tolist(), w.tolist()  # numpy's arithmetic, on Python floats
+    for i in range(len(u)):
+        ui = (vl[i] + wl[i]) * 0.5
+        u[i] = ui
+        d[i] = ui - wl[i]
+
+
 def _frame_index(model: pin.Model, name: str) -> int:
     """Index of frame ``name``; a body frame wins when a joint frame has the same name."""
     matches = [i for i, f in enumerate(model.frames) if f.name == name]
@@ -90,11 +104,23 @@ class Robot:
         self._q_shape, self._v_shape = (self._nq,), (self._nv,)
         self._zero_v = np.zeros(model.nv)
         self._half_v = np.full(model.nv, 0.5)
+        self._u, self._d = np.zeros(model.nv), np.zeros(model.nv)  # slotine_li_regressor's
         # The Slotine-Li regressor's second call needs the same kinematics without gravity.
         # The regressor does not depend on the inertias, so only in-place edits of the
         # kinematics of ``model`` (placements, joints) would need a new Robot.
         self._model_no_gravity = model.copy()
         self._model_no_gravity.gravity = pin.Motion.Zero()
+        # what slotine_li_regressor reads on every call, in one attribute
+        self._sl_workspace = (
+            self._model_no_gravity,
+            self._zero_v,
+            self._half_v,
+            self._u,
+            self._d,
+            self._q_shape,
+            self._v_shape,
+            self._nv <= _SCALAR_MAX_DOF,
+        )
 
     # ------------------------------------------------------------------ sizes and limits
     @property
@@ -316,25 +342,28 @@ class Robot:
         """
         # Fast path for float64 ndarrays of the right shapes; any doubt goes to the precise
         # checks, which name the culprit.  This method is on the controllers' hot path.
-        v_shape = self._v_shape
+        model0, zero, half, u, d, q_shape, v_shape, small = self._sl_workspace
         if not (
             type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
             and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
-            and q.shape == self._q_shape
+            and q.shape == q_shape
             and v.shape == v_r.shape == a_r.shape == v_shape
         ):
             q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
-        u = v + v_r
-        u *= self._half_v
-        d = u - v_r  # = (v - v_r) / 2
+        if small:
+            _polarize_floats(v, v_r, u, d)
+        else:  # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2
+            np.add(v, v_r, u)
+            np.multiply(u, half, u)
+            np.subtract(u, v_r, d)
         # A NaN or infinity in v or v_r reaches d, one in a_r or d the dot product and one in
-        # q the sum, so these two tests cover all four inputs.  They may also trip on a mere
+        # q the sum, so this one test covers all four inputs.  It may also trip on a mere
         # overflow, hence the precise re-check (which raises, or lets the computation go on).
-        if not (math.isfinite(sum(q.tolist())) and math.isfinite(a_r.dot(d))):
+        if not math.isfinite(sum(q.tolist()) + a_r.dot(d)):
             self._checked_slotine_li_inputs(q, v, v_r, a_r)
         data = self.data
         y = _regressor(self.model, data, q, u, a_r)  # a fresh array: ours to modify
-        y -= _regressor(self._model_no_gravity, data, q, d, self._zero_v)
+        np.subtract(y, _regressor(model0, data, q, d, zero), y)
         if friction:
             return np.hstack([y, self._friction_columns(v, COULOMB_SMOOTHING)])
         return y
@@ -358,14 +387,23 @@ class Robot:
         v: FloatArray,
         v_r: FloatArray,
         a_r: FloatArray,
+        *,
+        u: FloatArray | None = None,
+        d: FloatArray | None = None,
     ) -> FloatArray:
         """Unchecked :meth:`slotine_li_regressor` written into ``out`` (nv x 10 nb).
 
-        ``data`` is any Pinocchio data of :attr:`model` (a controller's own workspace).
+        ``data`` is any Pinocchio data of :attr:`model` (a controller's own workspace);
+        ``u`` and ``d`` are optional ``(nv,)`` buffers for ``(v +- v_r) / 2``.
         """
-        u = v + v_r
-        u *= self._half_v
-        d = u - v_r
+        if u is None or d is None:
+            u, d = np.empty(self._nv), np.empty(self._nv)
+        if self._nv <= _SCALAR_MAX_DOF:
+            _polarize_floats(v, v_r, u, d)
+        else:
+            np.add(v, v_r, u)
+            np.multiply(u, self._half_v, u)
+            np.subtract(u, v_r, d)
         y = _regressor(self.model, data, q, u, a_r)
         np.subtract(y, _regressor(self._model_no_gravity, data, q, d, self._zero_v), out=out)
         return out
