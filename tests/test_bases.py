@@ -212,7 +212,7 @@ def test_pinocchio_basis_equals_robot_methods(
 def test_pinocchio_basis_friction_columns(name: str, cached_robot: Callable[[str], Robot]) -> None:
     """With friction=True the 2 nv extra columns match Robot's friction regressors."""
     robot = cached_robot(name)
-    basis = PinocchioBasis(robot, friction=True)
+    basis = PinocchioBasis(robot, friction=True, friction_velocity="measured")
     n_rb = 10 * robot.n_bodies
     assert basis.p == n_rb + 2 * robot.nv
     assert basis.groups["viscous"] == tuple(range(n_rb, n_rb + robot.nv))
@@ -236,6 +236,22 @@ def test_pinocchio_basis_friction_columns(name: str, cached_robot: Callable[[str
         np.testing.assert_allclose(y_sl @ basis.nominal(), expected, rtol=0, atol=1e-9)
     ablated = basis.without("viscous", "coulomb")
     assert ablated.p == n_rb
+
+
+def test_pinocchio_basis_friction_at_reference_velocity(cached_robot: Callable[[str], Robot]) -> None:
+    """By default slotine_li evaluates the friction columns at v_r: Y @ theta adds f(v_r)."""
+    robot = cached_robot("friction_joints.urdf")
+    basis = PinocchioBasis(robot, friction=True)
+    for q, v, _, v_r, a_r in states(robot, n=5):
+        y_sl = basis.slotine_li(q, v, v_r, a_r).copy()
+        friction = robot.model.damping * v_r + robot.model.friction * np.tanh(v_r / 0.01)
+        expected = (
+            robot.mass_matrix(q) @ a_r
+            + robot.coriolis_matrix(q, v) @ v_r
+            + robot.gravity(q)
+            + friction
+        )
+        np.testing.assert_allclose(y_sl @ basis.nominal(), expected, rtol=0, atol=1e-9)
 
 
 def test_pinocchio_basis_does_not_touch_robot_data(cached_robot: Callable[[str], Robot]) -> None:

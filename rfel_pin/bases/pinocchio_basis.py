@@ -6,7 +6,8 @@ import numpy as np
 import pinocchio as pin
 
 from .._validation import FloatArray
-from ..robot import COULOMB_SMOOTHING, Robot, smooth_sign
+from ..exceptions import InvalidInput
+from ..robot import COULOMB_SMOOTHING, Robot
 from .base import Basis
 
 
@@ -14,18 +15,40 @@ class PinocchioBasis(Basis):
     """``Y(q, ...)`` from :func:`pinocchio.computeJointTorqueRegressor`, 10 columns per body.
 
     ``slotine_li`` costs two regressor calls (MATH.md section 2).  With ``friction=True``,
-    ``2 nv`` columns ``[diag(v), diag(tanh(v / v_eps))]`` at the measured velocity are appended,
-    so viscous and Coulomb friction (``F_v``, ``F_c`` per joint) are learned too.
+    ``2 nv`` columns ``[diag(w), diag(tanh(w / v_eps))]`` are appended, so viscous and Coulomb
+    friction (``F_v``, ``F_c`` per joint) are learned too.  ``classic(q, v, a)`` evaluates
+    them at its ``v``; ``slotine_li`` at the *reference* velocity ``w = v_r`` by default
+    (``friction_velocity="reference"``), or at the measured ``v`` (``"measured"``).
+
+    Why the reference velocity: a learned Coulomb term ``F_c tanh(v / v_eps)`` of the
+    *measured* velocity is a feedback of slope ``F_c / v_eps`` on ``v``; on a light wrist
+    (``M_ii ~ 1e-4 kg m^2``) that slope times ``dt / M_ii`` is far above 2, and the sampled loop
+    chatters and diverges.  At ``v_r = v_d + Lambda e`` the columns carry no velocity feedback.
+    The mismatch with the plant's ``f(v)`` is ``F_v (v - v_r) = -F_v s``, which only adds
+    damping (``s^T eps`` gains ``-F_v ||s||^2``), plus a Coulomb part bounded by ``2 F_c``
+    that the robust term of Theorem 1 covers.
 
     Args:
         robot: the robot whose model gives the regressor.
         friction: append the friction columns.
         v_eps: velocity scale of the smoothed Coulomb sign [rad/s].
+        friction_velocity: ``"reference"`` or ``"measured"`` (see above).
     """
 
     def __init__(
-        self, robot: Robot, *, friction: bool = False, v_eps: float = COULOMB_SMOOTHING
+        self,
+        robot: Robot,
+        *,
+        friction: bool = False,
+        v_eps: float = COULOMB_SMOOTHING,
+        friction_velocity: str = "reference",
     ) -> None:
+        if friction_velocity not in ("reference", "measured"):
+            raise InvalidInput(
+                f"friction_velocity must be 'reference' or 'measured'; got {friction_velocity!r}"
+            )
+        self.friction_velocity = friction_velocity
+        self._at_reference = friction_velocity == "reference"
         self.robot = robot
         self.n = robot.nv
         self.friction = friction
@@ -43,6 +66,12 @@ class PinocchioBasis(Basis):
         self._out = np.zeros((self.n, self.p))
         self._rb = self._out[:, : self._n_rb]
         self._diag = np.arange(self.n)
+        # strided views of the diagonals of the two friction blocks, and polarization buffers
+        flat, stride = self._out.reshape(-1), self.p + 1
+        self._fv_diag = flat[self._n_rb :: stride][: self.n]
+        self._fc_diag = flat[self._n_rb + self.n :: stride][: self.n]
+        self._v_eps = np.full(self.n, float(v_eps))
+        self._u, self._d = np.zeros(self.n), np.zeros(self.n)
 
     def classic(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         y = pin.computeJointTorqueRegressor(self.robot.model, self._data, q, v, a)
@@ -56,18 +85,23 @@ class PinocchioBasis(Basis):
         self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> FloatArray:
         # without friction ``_rb`` is the whole of ``_out``; with it, a column block of it
-        self.robot._slotine_li_into(self._data, self._rb, q, v, v_r, a_r)
+        self.robot._slotine_li_into(self._data, self._rb, q, v, v_r, a_r, u=self._u, d=self._d)
         if self.friction:
-            self._fill_friction(v)
+            self._fill_friction(v_r if self._at_reference else v)
         return self._out
 
     def _fill_friction(self, v: FloatArray) -> None:
-        n, base, d = self.n, self._n_rb, self._diag
-        self._out[d, base + d] = v
-        self._out[d, base + n + d] = smooth_sign(v, self.v_eps)
+        # diag(v) and diag(smooth_sign(v, v_eps)) written through views of the diagonals
+        self._fv_diag[:] = v
+        fc = self._fc_diag
+        if self._v_eps[0] != self.v_eps:  # v_eps is a public attribute
+            self._v_eps[:] = self.v_eps
+        np.divide(v, self._v_eps, fc)
+        np.tanh(fc, fc)
 
     def nominal(self) -> FloatArray:
         return self.robot.parameters(friction=self.friction)
 
     def __repr__(self) -> str:
-        return f"PinocchioBasis({self.robot.name!r}, p={self.p}, friction={self.friction})"
+        extra = f", friction_velocity={self.friction_velocity!r}" if self.friction else ""
+        return f"PinocchioBasis({self.robot.name!r}, p={self.p}, friction={self.friction}{extra})"

@@ -41,12 +41,14 @@ class RobotScales:
         kappa: filtered-error bandwidth [1/s].
         lam: ``Lambda`` scalar [1/s].
         tau_scale: gravity torque scale [N m].
+        mass_samples: ``M(q)`` at the configurations the scales were taken from.
     """
 
     m: FloatArray
     kappa: float
     lam: float
     tau_scale: float
+    mass_samples: tuple[FloatArray, ...] = ()
 
     @property
     def P(self) -> FloatArray:
@@ -70,14 +72,33 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
     rng = np.random.default_rng(0)
     qs = [robot.neutral() if q_ref is None else np.asarray(q_ref, dtype=float)]
     qs += [robot.random_configuration(rng) for _ in range(8)]
-    diags = np.array([np.diag(robot.mass_matrix(q)) for q in qs])
+    masses = tuple(robot.mass_matrix(q) for q in qs)
+    diags = np.array([np.diag(m) for m in masses])
     mdiag = np.median(diags, axis=0)
     mdiag = np.maximum(mdiag, max(1e-3 * mdiag.max(), 1e-6))
     g = max(float(np.abs(robot.gravity(q)).max()) for q in qs)
     tau_scale = max(g, float(mdiag.max()))
     return RobotScales(
-        m=mdiag, kappa=min(60.0, 0.15 / dt), lam=min(40.0, 0.04 / dt), tau_scale=tau_scale
+        m=mdiag,
+        kappa=min(60.0, 0.15 / dt),
+        lam=min(40.0, 0.04 / dt),
+        tau_scale=tau_scale,
+        mass_samples=masses,
     )
+
+
+def max_inverse_inertia(scales: RobotScales, P: FloatArray) -> float:
+    """``max_q lambda_max(P^1/2 M(q)^-1 P^1/2)`` over the sampled configurations [1/(kg m^2)].
+
+    A gain ``k P`` on the filtered error is a stable, non-oscillating sampled loop at period
+    ``dt`` when ``k dt`` times this number stays below about 1.
+    """
+    root = np.sqrt(np.clip(np.diag(P), 0.0, None))
+    worst = 0.0
+    for m in scales.mass_samples:
+        w = root[:, None] * np.linalg.inv(m) * root[None, :]
+        worst = max(worst, float(np.linalg.eigvalsh(0.5 * (w + w.T)).max()))
+    return worst
 
 
 def default_adaptation_gain(

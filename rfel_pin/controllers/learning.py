@@ -52,7 +52,13 @@ class LearningController(Controller):
         p = self.basis.p
         if isinstance(theta0, str):
             if theta0 == "nominal":
-                return np.asarray(self.basis.nominal(), dtype=float).copy()
+                # the URDF's inertial parameters; friction starts at zero: URDF <dynamics>
+                # values are often placeholders (xarm7 declares 10 N m s/rad on every joint),
+                # and compensating friction that is not there destabilises a light wrist
+                theta = np.asarray(self.basis.nominal(), dtype=float).copy()
+                for group in ("viscous", "coulomb"):
+                    theta[list(self.basis.groups.get(group, ()))] = 0.0
+                return theta
             if theta0 == "zero":
                 return np.zeros(p)
             raise InvalidInput(f"theta0 must be 'nominal', 'zero' or an array; got {theta0!r}")
@@ -96,6 +102,12 @@ class SlotineLiController(LearningController):
         K_D: [N m s/rad]; default ``kappa diag(m)``.
         Gamma: weight adaptation gain (scalar or ``p x p`` SPD); default from
             :func:`~rfel_pin.controllers.defaults.default_adaptation_gain`.
+        sigma_theta: leak [1/s] of the weights towards ``theta0`` (the sigma-modification
+            (28) applied to the weights: ``theta_hat_dot = Gamma (Y^T s - sigma_theta
+            (theta_hat - theta0))``); 0 is (20)/(30) exactly.  A leak bounds the drift of the
+            weights along directions the trajectory does not excite under persistent
+            disturbance.  With ``theta0`` equal to the true parameters it only adds
+            ``-sigma_theta ||theta_tilde||^2`` to ``Vdot``.
     """
 
     def __init__(
@@ -108,9 +120,11 @@ class SlotineLiController(LearningController):
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,
+        sigma_theta: float = 0.0,
     ) -> None:
         super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
         sc, n = self.scales, robot.nv
+        self.sigma_theta = check.positive("sigma_theta", sigma_theta, allow_zero=True)
         self.Lambda = check.gain_matrix("Lambda", sc.lam if Lambda is None else Lambda, n)
         self.K_D = check.gain_matrix("K_D", sc.kappa * sc.m if K_D is None else K_D, n)
         self.Gamma = self._gamma_matrix(
@@ -139,8 +153,12 @@ class SlotineLiController(LearningController):
         return e, e_dot, e_dot + self.Lambda @ e
 
     def _adapt_theta(self, y: FloatArray) -> None:
-        """Euler step of ``theta_hat_dot = Gamma Y^T s`` (20), (30)."""
-        self.theta_hat += self.dt * self._apply_gain(self.Gamma, y.T @ self.s)
+        """Euler step of ``theta_hat_dot = Gamma (Y^T s - sigma_theta (theta_hat - theta0))``
+        ((20), (30); the leak is off by default)."""
+        g = y.T @ self.s
+        if self.sigma_theta:
+            g -= self.sigma_theta * (self.theta_hat - self.theta0)
+        self.theta_hat += self.dt * self._apply_gain(self.Gamma, g)
 
     def _theta_energy(self, theta_true: FloatArray) -> float:
         """``1/2 theta_tilde^T Gamma^-1 theta_tilde`` (the weight term of (22) and (32))."""
@@ -155,5 +173,6 @@ class SlotineLiController(LearningController):
             "Lambda": self.Lambda,
             "K_D": self.K_D,
             "Gamma": self.Gamma,
+            "sigma_theta": self.sigma_theta,
             "basis": repr(self.basis),
         }

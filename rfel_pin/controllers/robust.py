@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis
 from ..robot import Robot
+from .defaults import max_inverse_inertia
 from .learning import SlotineLiController
 
 
@@ -47,15 +49,17 @@ class RobustFEL(SlotineLiController):
 
     **Deviations (optional, documented).**  ``Phi_min`` floors the boundary layer.  With
     ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain
-    ``rho_hat^2 P_ii / Phi`` stays below ``c M_ii / dt`` (``c = boundary_gain``, default 0.5),
-    the largest gain a loop sampled at ``dt`` holds without chattering.  Either floor makes the
+    ``k = rho_hat^2 / Phi`` satisfies ``k dt lambda_max(P^1/2 M^-1 P^1/2) <= c`` (``c =
+    boundary_gain``, default 0.5, ``M`` at the start pose: the first step's ``q``): the largest gain a loop sampled at
+    ``dt`` holds without chattering; the switching torque of the outer case then moves ``s``
+    by at most ``c`` times the layer's width per period.  Either floor makes the
     inner case give ``Vdot <= -ebar^T Q ebar + Phi_eff / 4 - Phi`` instead of (26): the error
     is then uniformly ultimately bounded in a set that shrinks with ``dt`` instead of
     converging to zero.  Turn both off (``Phi_min=0, sampled_boundary=False``) for the
     theorem exactly as stated.
 
     Args:
-        robot, dt, basis, theta0, Lambda, K_D, Gamma: see
+        robot, dt, basis, theta0, Lambda, K_D, Gamma, sigma_theta: see
             :class:`~rfel_pin.controllers.learning.SlotineLiController`.
         gamma: bound adaptation rate [N m s / rad per s]; default ``2 tau_scale``.
         alpha: boundary-layer decay rate [1/s] (> 0); default 0.5.
@@ -80,6 +84,7 @@ class RobustFEL(SlotineLiController):
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,
+        sigma_theta: float = 0.0,
         gamma: float | None = None,
         alpha: float = 0.5,
         Phi0: float = 1.0,
@@ -91,7 +96,14 @@ class RobustFEL(SlotineLiController):
         boundary_gain: float = 0.5,
     ) -> None:
         super().__init__(
-            robot, dt=dt, basis=basis, theta0=theta0, Lambda=Lambda, K_D=K_D, Gamma=Gamma
+            robot,
+            dt=dt,
+            basis=basis,
+            theta0=theta0,
+            Lambda=Lambda,
+            K_D=K_D,
+            Gamma=Gamma,
+            sigma_theta=sigma_theta,
         )
         sc = self.scales
         self.gamma = check.positive_gain("gamma", 2.0 * sc.tau_scale if gamma is None else gamma)
@@ -105,9 +117,9 @@ class RobustFEL(SlotineLiController):
             raise check.InvalidInput(f"a0 must be >= 0 (bounding constants); got {self.a0}")
         self.sampled_boundary = bool(sampled_boundary)
         self.boundary_gain = check.positive_gain("boundary_gain", boundary_gain)
-        # Phi_eff >= rho^2 * cap keeps rho^2 P_ii / Phi_eff <= c M_ii / dt on every joint
-        m_over_p = sc.m / np.maximum(np.diag(self.P), 1e-300)
-        self._cap = self.dt / (self.boundary_gain * float(m_over_p.min()))
+        # Phi_eff >= rho^2 cap keeps the layer's gain k = rho^2 / Phi_eff within
+        # k dt lambda_max(P^1/2 M^-1 P^1/2) <= c, with M taken at the start pose (first step)
+        self._cap: float | None = None
         self._decay = math.exp(-self.alpha * self.dt)
         self._Ps = np.zeros(robot.nv)
         self._y_rho = np.ones(3)
@@ -115,6 +127,7 @@ class RobustFEL(SlotineLiController):
 
     def reset(self) -> None:
         super().reset()
+        self._cap = None
         self.a_hat = self.a0.copy()
         self.Phi = self.Phi0
         self.Phi_eff = self.Phi0
@@ -129,6 +142,8 @@ class RobustFEL(SlotineLiController):
         v_d: FloatArray,
         a_d: FloatArray,
     ) -> FloatArray:
+        if self._cap is None:
+            self._cap = self.boundary_cap(q)
         self._reference(q, v, q_d, v_d, a_d)
         s = self.s
         y = self.basis.slotine_li(q, v, self.v_r, self.a_r)
@@ -165,6 +180,13 @@ class RobustFEL(SlotineLiController):
         self.Phi *= self._decay
         self.steps += 1
         return self.tau
+
+    def boundary_cap(self, q: FloatArray) -> float:
+        """``dt lambda_max(P^1/2 M(q)^-1 P^1/2) / c``: the layer is kept at least ``rho_hat^2``
+        times this wide (``sampled_boundary``).  Evaluated once, at the first step's ``q``."""
+        m = self.robot.mass_matrix(q)
+        scales = replace(self.scales, mass_samples=(m,))
+        return self.dt * max_inverse_inertia(scales, self.P) / self.boundary_gain
 
     def lyapunov(
         self,

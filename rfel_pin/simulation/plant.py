@@ -281,17 +281,17 @@ class Plant:
         return np.array(ql), np.array(vl)
 
     def stiffness(self, q: FloatArray) -> float:
-        """Largest rate [1/s] of the friction dynamics at ``q``: ``(F_v + F_c / v_eps) / M_ii``.
+        """Largest rate [1/s] of the friction dynamics at ``q``: ``lambda_max(M^-1 D)``.
 
-        The smoothed Coulomb term has slope ``F_c / v_eps`` at zero velocity, which on a light
-        wrist makes the ODE stiff; :func:`auto_substeps` keeps RK4 stable on it.
+        ``D = diag(F_v + F_c / v_eps)`` is the friction's slope at zero velocity: the smoothed
+        Coulomb term makes the ODE stiff on a light wrist, and :meth:`auto_substeps` keeps RK4
+        stable on it.  (The eigenvalues of ``M^-1 D`` are those of ``D^1/2 M^-1 D^1/2``.)
         """
         if not self._has_friction:
             return 0.0
-        m = self.robot.mass_matrix(q)
-        m_min = float(np.linalg.eigvalsh(m).min())
-        slope = self.friction_v + self.friction_c / self.v_eps
-        return float(slope.max()) / max(m_min, 1e-9)
+        root = np.sqrt(self.friction_v + self.friction_c / self.v_eps)
+        m_inv = np.linalg.inv(self.robot.mass_matrix(q))
+        return float(np.linalg.eigvalsh(root[:, None] * m_inv * root[None, :]).max())
 
     def auto_substeps(self, q: FloatArray, dt: float, *, minimum: int = 1) -> int:
         """RK4 substeps per control period so that ``h * stiffness <= 1`` (RK4 is stable to

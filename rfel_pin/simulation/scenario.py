@@ -23,10 +23,12 @@ class Scenario:
         dt: control period [s].
         duration: simulated time [s].
         friction_v: viscous friction ``F_v`` [N m s/rad], scalar or per joint; with
-            ``friction_relative`` a fraction of each joint's effort limit per rad/s instead.
-        friction_c: Coulomb friction ``F_c`` [N m] (or a fraction of the effort limit).
-        friction_relative: interpret the friction values relative to the effort limits
-            (so one scenario fits a two-link arm and a Panda wrist alike).
+            ``friction_relative`` a rate [1/s] times each joint's inertia scale instead.
+        friction_c: Coulomb friction ``F_c`` [N m]; with ``friction_relative`` an
+            acceleration [rad/s^2] times each joint's inertia scale.
+        friction_relative: scale the friction values by the joint inertia scale ``m_i``
+            (median of ``M_ii``, :func:`~rfel_pin.controllers.defaults.robot_scales`), so one
+            scenario fits a two-link arm and a Panda wrist alike and stays resolved by RK4.
         disturbance: ``"paper"`` (``[2 sin 3t, cos 5t]``), ``"none"``, or ``"relative"``
             (sinusoids of ``disturbance_scale`` times the effort limits at 3 and 5 rad/s).
         disturbance_scale: amplitude multiplier of the disturbance.
@@ -111,7 +113,10 @@ class Scenario:
         fv = np.broadcast_to(np.asarray(self.friction_v, float), (n,))
         fc = np.broadcast_to(np.asarray(self.friction_c, float), (n,))
         if self.friction_relative:
-            fv, fc = fv * effort, fc * effort
+            from ..controllers.defaults import robot_scales
+
+            m = robot_scales(robot, self.dt).m
+            fv, fc = fv * m, fc * m
         if self.disturbance == "paper":
             d: Any = paper_disturbance().scaled(self.disturbance_scale)
             if n != 2:
@@ -184,12 +189,13 @@ def paper_scenario(*, friction: bool = True, disturbance: bool = True) -> Scenar
 
 
 def robustness_scenario() -> Scenario:
-    """Any-arm check: inertial parameters +-20 % off (seeded per body), friction relative to
-    the effort limits (``F_v`` 1 %/(rad/s), ``F_c`` 1 % of the limit), 10 s."""
+    """Any-arm check: inertial parameters +-20 % off (seeded per body) and friction scaled by
+    each joint's inertia ``m_i`` (``F_v = 1.0 m_i``, ``F_c = 0.75 m_i``: on the two-link arm
+    about the paper's 2 N m s/rad and 1.5 N m), 10 s."""
     return Scenario(
         name="robustness",
         parameter_error=0.2,
-        friction_v=0.01,
-        friction_c=0.01,
+        friction_v=1.0,
+        friction_c=0.75,
         friction_relative=True,
     )

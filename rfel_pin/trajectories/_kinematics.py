@@ -230,6 +230,19 @@ class ArmKinematics:
         jac = self.task_basis.T @ self.jacobian(q)[1]
         return float(np.linalg.svd(jac, compute_uv=False)[-1])
 
+    def inertia_conditioning(self, q: FloatArray) -> float:
+        """``sqrt(lambda_min(M) / lambda_max(M))`` at ``q``, in (0, 1].
+
+        Small when two joint axes line up (a Panda with ``q2 = 0`` has joints 1 and 3 coaxial):
+        the position Jacobian may still be fine there, but the joint-space motion needed to
+        follow a circle swings the aligned joints against each other through a nearly
+        inertia-free mode, which a sampled controller cannot hold.
+        """
+        m = pin.crba(self.model, self.data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        eig = np.linalg.eigvalsh(m)
+        return float(np.sqrt(max(eig[0], 0.0) / eig[-1]))
+
     def solve(
         self,
         q: FloatArray,
@@ -327,7 +340,7 @@ class ArmKinematics:
 
         The middle of the limits, neutral and :data:`N_CANDIDATES` seeded postures drawn within
         40 % of each range around its middle are scored by the smallest singular value of the
-        task Jacobian.  Postures holding the end effector at least 10 % of the reach above the
+        task Jacobian times :meth:`inertia_conditioning`.  Postures holding the end effector at least 10 % of the reach above the
         base (against gravity) come before the others; within each group the middle of the
         limits and neutral come first when they reach 75 % of the best score, so that a
         robot's natural posture is used whenever it is well conditioned, then the rest by
@@ -349,7 +362,8 @@ class ArmKinematics:
             q = np.array(pin.integrate(model, neutral, delta))
             if limits.violation(q, POSTURE_MARGIN) is None:
                 height = float(up @ (self.position(q) - self.base))
-                scored.append((self.sigma_min(q), i, height >= 0.1 * self.reach, q))
+                score = self.sigma_min(q) * self.inertia_conditioning(q)
+                scored.append((score, i, height >= 0.1 * self.reach, q))
         if not scored:
             return [np.array(pin.integrate(model, neutral, centre))]
         best = max(e[0] for e in scored)

@@ -1,0 +1,252 @@
+"""Section 4 of the paper, reproduced: the comparison table and the run behind Fig. 2 and Fig. 3.
+
+The paper gives no masses, gains, friction or disturbance values; the assumptions are those of
+MATH.md section 7-8 (``l = 1 m``, ``m = 1 kg``, ``F_v = 2 N m s/rad``, ``F_c = 1.5 N m``,
+``d(t) = [2 sin 3t, cos 5t] N m``, ``dt = 1 ms``, 10 s, start at rest on ``q_d(0)``), and every
+controller uses the library's default gains for the two-link arm
+(:mod:`rfel_pin.controllers.defaults`).  The learning controllers with the paper's Table 1
+basis start from zero weights (the paper's setting); the Pinocchio-basis ``RobustFEL`` is the
+library's default (weights start at the URDF's parameters, friction learned).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .controllers import make_controller
+from .loading import load_robot
+from .simulation import SimulationResult, paper_scenario, simulate
+from .simulation.result import _atomic_write
+from .trajectories import CircleTrajectory
+
+
+@dataclass(frozen=True)
+class PaperRun:
+    """One cell of the comparison: a controller, a basis variant and a plant condition."""
+
+    label: str
+    controller: str
+    basis: str | None
+    variant: str  # "full" or "phi_8 omitted" ("-" when the controller has no basis)
+    condition: str  # "ideal" or "friction + disturbance"
+    kwargs: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass
+class PaperRow:
+    """Figures of one run (errors in mm, torque variation in N m)."""
+
+    label: str
+    variant: str
+    condition: str
+    rms_cart_last_mm: float
+    max_cart_last_mm: float
+    rms_joint_last_mrad: float
+    torque_tv: float
+    tau_r_tv_per_step: float
+    status: str
+
+
+@dataclass
+class PaperResults:
+    """The table rows, the main run (Theorem 1, friction + disturbance) and files written."""
+
+    rows: list[PaperRow]
+    main: SimulationResult
+    files: list[Path] = field(default_factory=list)
+
+    def table(self) -> str:
+        """The comparison as a Markdown table."""
+        return format_table(self.rows)
+
+    def row(self, label: str, variant: str, condition: str) -> PaperRow:
+        """The row of one cell."""
+        for r in self.rows:
+            if (r.label, r.variant, r.condition) == (label, variant, condition):
+                return r
+        raise KeyError((label, variant, condition))
+
+
+CONDITIONS = {"ideal": (False, False), "friction + disturbance": (True, True)}
+MAIN_LABEL = "RobustFEL (Thm 1), Pinocchio basis"
+
+
+def paper_runs() -> list[PaperRun]:
+    """The cells of the table: controllers x {full basis, phi_8 omitted} x {ideal, friction +
+    disturbance}."""
+    runs = []
+    zero = (("theta0", "zero"),)
+    for condition in CONDITIONS:
+        runs.append(PaperRun("PD", "pd", None, "-", condition))
+        runs.append(
+            PaperRun("Computed torque (exact rigid body)", "computed_torque", None, "-", condition)
+        )
+        for variant, basis in (("full", "table1"), ("phi_8 omitted", "table1-no-phi8")):
+            runs.append(PaperRun("FEL (Kawato), Table 1", "fel", basis, variant, condition, zero))
+            runs.append(
+                PaperRun(
+                    "AdaptiveFEL (Thm 2), Table 1", "adaptive_fel", basis, variant, condition, zero
+                )
+            )
+            runs.append(
+                PaperRun(
+                    "RobustFEL (Thm 1), Table 1", "robust_fel", basis, variant, condition, zero
+                )
+            )
+        runs.append(PaperRun(MAIN_LABEL, "robust_fel", "pinocchio", "full", condition))
+    return runs
+
+
+def _execute(
+    run: PaperRun, duration: float, keep: bool
+) -> tuple[PaperRow, SimulationResult | None]:
+    robot = load_robot("twolink")
+    friction, disturbance = CONDITIONS[run.condition]
+    scenario = paper_scenario(friction=friction, disturbance=disturbance)
+    kwargs = dict(run.kwargs)
+    if run.basis is not None:
+        kwargs["basis"] = run.basis
+    ctrl = make_controller(run.controller, robot, dt=scenario.dt, **kwargs)
+    result = simulate(
+        robot,
+        ctrl,
+        CircleTrajectory.paper(robot),
+        duration,
+        scenario=scenario,
+        on_divergence="stop",
+    )
+    m = result.metrics()
+    row = PaperRow(
+        label=run.label,
+        variant=run.variant,
+        condition=run.condition,
+        rms_cart_last_mm=1e3 * m["rms_cart_last"],
+        max_cart_last_mm=1e3 * m["max_cart_last"],
+        rms_joint_last_mrad=1e3 * m["rms_joint_last"],
+        torque_tv=m["torque_tv"],
+        tau_r_tv_per_step=m["tau_r_tv_per_step"],
+        status=result.status,
+    )
+    return row, (result if keep else None)
+
+
+def run_paper(
+    out_dir: str | os.PathLike[str] | None = None,
+    *,
+    quick: bool = False,
+    n_jobs: int | None = None,
+    progress: Callable[[float], None] | None = None,
+    html: bool = True,
+    figures: bool = True,
+) -> PaperResults:
+    """Run Section 4 and, with ``out_dir``, write the table (``table.md``, ``table.csv``), the
+    paper's figures (Fig. 2, Fig. 3 and the others of :mod:`rfel_pin.viz.figures`) and the
+    HTML replay of the main run (``replay.html``).
+
+    Args:
+        out_dir: folder for the files (created); ``None`` writes nothing.
+        quick: 4 s runs instead of 10 s (for tests; the figures are then shorter).
+        n_jobs: worker processes (default: up to 2, the cores of a small machine).
+        progress: called with the fraction of runs done.
+        html: write the HTML replay.
+        figures: write the figures.
+    """
+    duration = 4.0 if quick else paper_scenario().duration
+    runs = paper_runs()
+    main_index = next(
+        i
+        for i, r in enumerate(runs)
+        if r.label == MAIN_LABEL and r.condition == "friction + disturbance"
+    )
+    jobs = n_jobs if n_jobs is not None else min(2, os.cpu_count() or 1)
+    outputs: list[tuple[PaperRow, SimulationResult | None]]
+    if jobs > 1:
+        from joblib import Parallel, delayed
+
+        par = Parallel(n_jobs=jobs, return_as="generator")
+        gen = par(delayed(_execute)(r, duration, i == main_index) for i, r in enumerate(runs))
+        outputs = []
+        for out in gen:
+            outputs.append(out)
+            if progress is not None:
+                progress(len(outputs) / len(runs))
+    else:
+        outputs = []
+        for i, r in enumerate(runs):
+            outputs.append(_execute(r, duration, i == main_index))
+            if progress is not None:
+                progress(len(outputs) / len(runs))
+    rows = [row for row, _ in outputs]
+    main = outputs[main_index][1]
+    assert main is not None
+    results = PaperResults(rows=rows, main=main)
+    if out_dir is not None:
+        results.files = _write(results, Path(out_dir), html=html, figures=figures)
+    return results
+
+
+def format_table(rows: list[PaperRow]) -> str:
+    """Markdown: one line per controller and basis, errors for both conditions side by side."""
+    conditions = list(CONDITIONS)
+    keys: list[tuple[str, str]] = []
+    for r in rows:
+        if (r.label, r.variant) not in keys:
+            keys.append((r.label, r.variant))
+    by = {(r.label, r.variant, r.condition): r for r in rows}
+    head = ["controller", "basis"]
+    for c in conditions:
+        head += [f"{c}: RMS [mm]", f"{c}: TV [N m]"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, variant in keys:
+        cells = [label, variant]
+        for c in conditions:
+            r = by.get((label, variant, c))
+            if r is None:
+                cells += ["", ""]
+            else:
+                flag = "" if r.status == "completed" else f" ({r.status})"
+                cells += [f"{r.rms_cart_last_mm:.3f}{flag}", f"{r.torque_tv:.0f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    note = (
+        "\nRMS: last-period (2 s) Cartesian RMS tracking error of the end effector; "
+        "TV: total variation of the applied torque over the 10 s run, sum_k ||tau_k+1 - tau_k||_1."
+    )
+    return "\n".join(lines) + "\n" + note + "\n"
+
+
+def _csv(rows: list[PaperRow]) -> str:
+    out = io.StringIO()
+    names = list(asdict(rows[0]))
+    writer = csv.writer(out)
+    writer.writerow(names)
+    for r in rows:
+        writer.writerow(
+            [
+                getattr(r, n) if not isinstance(getattr(r, n), float) else f"{getattr(r, n):.6g}"
+                for n in names
+            ]
+        )
+    return out.getvalue()
+
+
+def _write(results: PaperResults, out: Path, *, html: bool, figures: bool) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "table.md", out / "table.csv"]
+    _atomic_write(files[0], results.table().encode())
+    _atomic_write(files[1], _csv(results.rows).encode())
+    robot = load_robot("twolink")
+    if figures:
+        from .viz import figures as fig
+
+        files += list(fig.paper_figures(results.main, out))
+    if html:
+        from .viz.html import export_html
+
+        files.append(Path(export_html(results.main, robot, out / "replay.html")))
+    return files

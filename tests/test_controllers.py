@@ -1,0 +1,198 @@
+"""Controllers: interface, gains, signals, and the learning laws' algebra."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import rfel_pin as rp
+from rfel_pin.controllers import (
+    CONTROLLERS,
+    FEL,
+    PD,
+    AdaptiveFEL,
+    ComputedTorque,
+    RobustFEL,
+    make_controller,
+)
+from rfel_pin.exceptions import InvalidGain, InvalidInput, NonFiniteInput, ShapeError
+from rfel_pin.trajectories import CircleTrajectory
+
+
+@pytest.fixture(scope="module")
+def twolink() -> rp.Robot:
+    return rp.load_robot("twolink")
+
+
+@pytest.fixture(scope="module")
+def panda() -> rp.Robot:
+    return rp.load_robot("panda")
+
+
+def _state(robot: rp.Robot, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    q = robot.random_configuration(rng)
+    q_d = robot.integrate(q, 0.05 * rng.standard_normal(robot.nv))
+    return (
+        q,
+        rng.standard_normal(robot.nv),
+        q_d,
+        rng.standard_normal(robot.nv),
+        rng.standard_normal(robot.nv),
+    )
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_step_returns_fresh_torque_of_right_shape(twolink: rp.Robot, name: str) -> None:
+    """step() returns a finite (nv,) array that the next step does not overwrite."""
+    ctrl = make_controller(name, twolink, dt=1e-3)
+    q, v, q_d, v_d, a_d = _state(twolink)
+    tau1 = ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    kept = tau1.copy()
+    ctrl.step(1e-3, q, 2 * v, q_d, v_d, a_d)
+    assert tau1.shape == (2,) and np.isfinite(tau1).all()
+    np.testing.assert_array_equal(tau1, kept)
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_torque_is_sum_of_its_parts(twolink: rp.Robot, name: str) -> None:
+    """tau == tau_pd + tau_nn + tau_r (eq. 10) for every controller."""
+    ctrl = make_controller(name, twolink, dt=1e-3)
+    tau = ctrl.step(0.0, *_state(twolink, 3))
+    sig = ctrl.signals
+    np.testing.assert_allclose(tau, sig.tau_pd + sig.tau_nn + sig.tau_r, atol=1e-12)
+
+
+def test_pd_is_kp_e_plus_kv_edot(twolink: rp.Robot) -> None:
+    """PD computes K_p e + K_v edot with e = q_d - q (eq. 4)."""
+    ctrl = PD(twolink, dt=1e-3, K_p=[100.0, 50.0], K_v=10.0)
+    q, v, q_d, v_d, a_d = _state(twolink)
+    tau = ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    np.testing.assert_allclose(tau, [100, 50] * (q_d - q) + 10 * (v_d - v), atol=1e-12)
+
+
+def test_computed_torque_is_exact_inverse_dynamics(twolink: rp.Robot) -> None:
+    """On the trajectory (e = 0) computed torque is rnea(q, v, a_d)."""
+    ctrl = ComputedTorque(twolink, dt=1e-3)
+    q, v, _, _, a_d = _state(twolink)
+    tau = ctrl.step(0.0, q, v, q, v, a_d)
+    np.testing.assert_allclose(tau, twolink.rnea(q, v, a_d), atol=1e-10)
+
+
+def test_adaptive_feedforward_is_exact_with_nominal_weights(twolink: rp.Robot) -> None:
+    """With theta0 = URDF parameters, tau_nn = M a_r + C(q, v) v_r + g (Slotine-Li form)."""
+    ctrl = AdaptiveFEL(twolink, dt=1e-3, basis="pinocchio-rigid")
+    q, v, q_d, v_d, a_d = _state(twolink, 5)
+    ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    lam = ctrl.Lambda
+    e, e_dot = q_d - q, v_d - v
+    v_r, a_r = v_d + lam @ e, a_d + lam @ e_dot
+    expected = (
+        twolink.mass_matrix(q) @ a_r + twolink.coriolis_matrix(q, v) @ v_r + twolink.gravity(q)
+    )
+    np.testing.assert_allclose(ctrl.tau_nn, expected, atol=1e-9)
+    np.testing.assert_allclose(ctrl.s, e_dot + lam @ e, atol=1e-12)
+
+
+def test_learning_law_matches_eq_20(twolink: rp.Robot) -> None:
+    """One step changes theta_hat by dt Gamma Y_SL^T s (eq. 20)."""
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0)
+    q, v, q_d, v_d, a_d = _state(twolink, 7)
+    before = ctrl.theta_hat.copy()
+    ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    y = twolink.slotine_li_regressor(q, v, ctrl.v_r, ctrl.a_r)
+    np.testing.assert_allclose(ctrl.theta_hat - before, 1e-3 * 3.0 * y.T @ ctrl.s, atol=1e-12)
+
+
+def test_fel_learning_law_matches_eq_6(twolink: rp.Robot) -> None:
+    """Classic FEL changes theta_hat by dt eta Y(q_d, v_d, a_d)^T tau_PD (eq. 6)."""
+    ctrl = FEL(twolink, dt=1e-3, basis="table1", eta=0.5, theta0="zero")
+    q, v, q_d, v_d, a_d = _state(twolink, 8)
+    ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    phi = rp.Table1Basis(twolink).phi_classic(q_d, v_d, a_d)
+    w_dot = np.outer(ctrl.tau_pd, phi)  # W_dot = eta tau_PD phi^T
+    np.testing.assert_allclose(ctrl.theta_hat, 1e-3 * 0.5 * w_dot.ravel(), atol=1e-12)
+
+
+def test_robust_term_outer_and_inner_cases(twolink: rp.Robot) -> None:
+    """tau_r = rho P s/||s||_P outside the layer and rho^2 P s/Phi inside (eq. 19), ||tau_r||_P^-1 <= rho."""
+    ctrl = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], sampled_boundary=False, Phi0=1e-3)
+    q, v, q_d, v_d, a_d = _state(twolink, 9)
+    ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    s, p = ctrl.s, ctrl.P
+    ns = np.sqrt(s @ p @ s)
+    assert 5.0 * ns > 1e-3
+    np.testing.assert_allclose(ctrl.tau_r, 5.0 * p @ s / ns, atol=1e-12)
+    ctrl2 = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], sampled_boundary=False, Phi0=1e6)
+    ctrl2.step(0.0, q, v, q_d, v_d, a_d)
+    np.testing.assert_allclose(ctrl2.tau_r, 25.0 * p @ s / 1e6, atol=1e-15)
+    t = ctrl.tau_r
+    assert np.sqrt(t @ np.linalg.solve(p, t)) <= 5.0 + 1e-12
+
+
+def test_reset_restores_initial_state(twolink: rp.Robot) -> None:
+    """reset() brings weights, bound estimate and boundary layer back to their initial values."""
+    ctrl = RobustFEL(twolink, dt=1e-3)
+    first = ctrl.step(0.0, *_state(twolink, 1))
+    for k in range(20):
+        ctrl.step(k * 1e-3, *_state(twolink, 2))
+    ctrl.reset()
+    np.testing.assert_array_equal(ctrl.theta_hat, ctrl.theta0)
+    assert ctrl.Phi == ctrl.Phi0 and (ctrl.a_hat == 0).all()
+    np.testing.assert_array_equal(ctrl.step(0.0, *_state(twolink, 1)), first)
+
+
+def test_theta0_zero_and_nominal(twolink: rp.Robot) -> None:
+    """theta0='zero' starts from zero weights, the default from the URDF's parameters."""
+    assert (RobustFEL(twolink, dt=1e-3, theta0="zero").theta_hat == 0).all()
+    nominal = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid").theta_hat
+    np.testing.assert_array_equal(nominal, twolink.parameters())
+
+
+def test_default_gains_scale_with_joint_inertia(panda: rp.Robot) -> None:
+    """Default K_D is a bandwidth times each joint's inertia and keeps K_D dt / M_ii small."""
+    ctrl = RobustFEL(panda, dt=1e-3)
+    kd = np.diag(ctrl.K_D)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        m = np.diag(panda.mass_matrix(panda.random_configuration(rng)))
+        assert (kd * 1e-3 / m).max() < 1.0
+    assert kd.max() / kd.min() > 10  # a wrist gets far less gain than a shoulder
+
+
+def test_gains_broadcast_and_validate(twolink: rp.Robot) -> None:
+    """Scalar gains broadcast to matrices; non-positive-definite ones are refused by name."""
+    ctrl = RobustFEL(twolink, dt=1e-3, K_D=10.0, Lambda=[5.0, 6.0])
+    np.testing.assert_array_equal(ctrl.K_D, 10 * np.eye(2))
+    np.testing.assert_array_equal(ctrl.Lambda, np.diag([5.0, 6.0]))
+    with pytest.raises(InvalidGain, match="K_D"):
+        RobustFEL(twolink, dt=1e-3, K_D=[[1.0, 2.0], [2.0, 1.0]])
+    with pytest.raises(InvalidInput, match="dt"):
+        PD(twolink, dt=0.0)
+
+
+def test_step_rejects_bad_inputs(twolink: rp.Robot) -> None:
+    """step() names the argument with a wrong shape or a non-finite value."""
+    ctrl = RobustFEL(twolink, dt=1e-3)
+    q, v, q_d, v_d, a_d = _state(twolink)
+    with pytest.raises(ShapeError, match="v_d"):
+        ctrl.step(0.0, q, v, q_d, np.zeros(3), a_d)
+    with pytest.raises(NonFiniteInput, match="q"):
+        ctrl.step(0.0, np.array([np.nan, 0.0]), v, q_d, v_d, a_d)
+
+
+def test_repr_shows_gains(twolink: rp.Robot) -> None:
+    """repr() of a controller names its class, robot and gains."""
+    text = repr(RobustFEL(twolink, dt=1e-3, K_D=12.0))
+    assert text.startswith("RobustFEL('twolink'") and "K_D=12" in text and "gamma=" in text
+
+
+def test_continuous_joints_use_manifold_difference() -> None:
+    """On an arm with continuous joints (nq != nv) the joint error is difference(q, q_d)."""
+    robot = rp.load_robot("kinova")
+    traj = CircleTrajectory(robot)
+    q_d, v_d, a_d = traj.sample(0.0)
+    q = robot.integrate(q_d, np.full(robot.nv, 0.01))
+    ctrl = PD(robot, dt=1e-3, K_p=1.0, K_v=1e-9)
+    ctrl.step(0.0, q, v_d, q_d, v_d, a_d)
+    np.testing.assert_allclose(ctrl.e, -0.01, atol=1e-9)
