@@ -206,12 +206,12 @@ def format_table(rows: list[PaperRow]) -> str:
     for label, variant in keys:
         cells = [label, variant]
         for c in conditions:
-            r = by.get((label, variant, c))
-            if r is None:
+            cell = by.get((label, variant, c))
+            if cell is None:
                 cells += ["", ""]
             else:
-                flag = "" if r.status == "completed" else f" ({r.status})"
-                cells += [f"{r.rms_cart_last_mm:.3f}{flag}", f"{r.torque_tv:.0f}"]
+                flag = "" if cell.status == "completed" else f" ({cell.status})"
+                cells += [f"{cell.rms_cart_last_mm:.3f}{flag}", f"{cell.torque_tv:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
     note = (
         "\nRMS: last-period (2 s) Cartesian RMS tracking error of the end effector; "

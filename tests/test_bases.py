@@ -238,7 +238,9 @@ def test_pinocchio_basis_friction_columns(name: str, cached_robot: Callable[[str
     assert ablated.p == n_rb
 
 
-def test_pinocchio_basis_friction_at_reference_velocity(cached_robot: Callable[[str], Robot]) -> None:
+def test_pinocchio_basis_friction_at_reference_velocity(
+    cached_robot: Callable[[str], Robot],
+) -> None:
     """By default slotine_li evaluates the friction columns at v_r: Y @ theta adds f(v_r)."""
     robot = cached_robot("friction_joints.urdf")
     basis = PinocchioBasis(robot, friction=True)

@@ -115,7 +115,7 @@ def test_fel_learning_law_matches_eq_6(twolink: rp.Robot) -> None:
 
 
 def test_robust_term_outer_and_inner_cases(twolink: rp.Robot) -> None:
-    """tau_r = rho P s/||s||_P outside the layer and rho^2 P s/Phi inside (eq. 19), ||tau_r||_P^-1 <= rho."""
+    """tau_r = rho P s/||s||_P outside the layer, rho^2 P s/Phi inside (19); ||tau_r|| <= rho."""
     ctrl = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], sampled_boundary=False, Phi0=1e-3)
     q, v, q_d, v_d, a_d = _state(twolink, 9)
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
