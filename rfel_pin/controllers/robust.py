@@ -48,15 +48,14 @@ class RobustFEL(SlotineLiController):
     towards 0 of ``a_hat`` in normal operation only (28).
 
     **Deviations (optional, documented).**  ``Phi_min`` floors the boundary layer.  With
-    ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain
-    ``k = rho_hat^2 / Phi`` satisfies ``k dt lambda_max(P^1/2 M^-1 P^1/2) <= c`` (``c =
-    boundary_gain``, default 0.5, ``M`` at the start pose: the first step's ``q``): the
-    largest gain a loop sampled at ``dt`` holds without chattering; the switching torque of
-    the outer case then moves ``s`` by at most ``c`` times the layer's width per period.  Either floor makes the
-    inner case give ``Vdot <= -ebar^T Q ebar + Phi_eff / 4 - Phi`` instead of (26): the error
-    is then uniformly ultimately bounded in a set that shrinks with ``dt`` instead of
-    converging to zero.  Turn both off (``Phi_min=0, sampled_boundary=False``) for the
-    theorem exactly as stated.
+    ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain ``k =
+    rho_hat^2 / Phi`` satisfies ``k dt lambda_max(P^1/2 M^-1 P^1/2) <= c`` (``c = boundary_gain``,
+    default 0.5, ``M`` at the start pose: the first step's ``q``): the largest gain a loop sampled
+    at ``dt`` holds without chattering; the switching torque of the outer case then moves ``s`` by
+    at most ``c`` times the layer's width per period.  Either floor makes the inner case give ``Vdot
+    <= -ebar^T Q ebar + Phi_eff / 4 - Phi`` instead of (26): the error is then uniformly ultimately
+    bounded in a set that shrinks with ``dt`` instead of converging to zero.  Turn both off
+    (``Phi_min=0, sampled_boundary=False``) for the theorem exactly as stated.
 
     Args:
         robot, dt, basis, theta0, Lambda, K_D, Gamma, sigma_theta: see

@@ -338,12 +338,12 @@ class ArmKinematics:
     def candidate_postures(self) -> list[FloatArray]:
         """Reference postures, preferred first, each at least 10 % of its range inside the limits.
 
-        The middle of the limits, neutral and :data:`N_CANDIDATES` seeded postures drawn within
-        40 % of each range around its middle are scored by the smallest singular value of the
-        task Jacobian times :meth:`inertia_conditioning`.  Postures holding the end effector
-        at least 10 % of the reach above the base (against gravity) come before the others;
-        within each group the middle of the limits and neutral come first when they reach 75 % of the best score, so that a
-        robot's natural posture is used whenever it is well conditioned, then the rest by
+        The middle of the limits, neutral and :data:`N_CANDIDATES` seeded postures drawn within 40 %
+        of each range around its middle are scored by the smallest singular value of the task
+        Jacobian times :meth:`inertia_conditioning`.  Postures holding the end effector at least 10
+        % of the reach above the base (against gravity) come before the others; within each group
+        the middle of the limits and neutral come first when they reach 75 % of the best score, so
+        that a robot's natural posture is used whenever it is well conditioned, then the rest by
         decreasing score.
         """
         model, limits = self.model, self.limits

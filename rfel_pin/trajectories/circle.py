@@ -95,11 +95,11 @@ class CircleTrajectory(Trajectory):
     Every circle argument left ``None`` gets a default where the arm is well conditioned:
 
     * **posture**: the middle of the joint limits, or neutral, if its score (the position
-      Jacobian's smallest singular value times the square root of the inertia matrix's
-      eigenvalue ratio, which is small where joint axes line up) is close to the best
-      found; otherwise the best of 48 seeded postures within 40 % of each range around its
-      middle.  All candidates stay 10 % of their range inside the limits.  If the circle built on a posture fails a check below,
-      the next candidate is tried (up to six).
+      Jacobian's smallest singular value times the square root of the inertia matrix's eigenvalue
+      ratio, which is small where joint axes line up) is close to the best found; otherwise the best
+      of 48 seeded postures within 40 % of each range around its middle.  All candidates stay 10 %
+      of their range inside the limits.  If the circle built on a posture fails a check below, the
+      next candidate is tried (up to six).
     * **center**: the end-effector position at that posture (the circle is centred on it).
     * **radius**: 12 % of the arm's reach (sum of its link offsets), clamped to [0.05, 0.2] m.
     * **normal**: a planar arm's plane normal; otherwise the world axis (``y``, ``x``, then
