@@ -1,0 +1,167 @@
+"""The ``rfel-pin sweep`` subcommand (registered by :mod:`rfel_pin.cli` through :func:`register`).
+
+It runs :func:`rfel_pin.sweep.sweep` and writes ``sweep.csv`` (one row per trial),
+``sweep.md`` (the per-grid-point summary) and ``sweep.png`` / ``sweep.svg`` (the error against
+the first swept value) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from . import cli
+from .exceptions import InvalidInput
+
+_EPILOG = """examples:
+  rfel-pin sweep twolink --grid gamma=10,50,200 --trials 8 --monte-carlo --duration 4
+  rfel-pin sweep panda --grid K_D=1,3,10 --trials 4 --backend dask --scheduler tcp://10.0.0.5:8786
+
+Grid values are numbers (or words), one sweep dimension per --grid; a key that is a scenario
+field (payload, disturbance_scale, parameter_error, ...) sets the plant, any other key is a
+controller argument.  Trial j of every grid point gets the same seeded Monte-Carlo draws.
+"""
+
+
+def _grid(text: str) -> tuple[str, list[Any]]:
+    key, sep, values = text.partition("=")
+    key = key.strip()
+    items = [v.strip() for v in values.split(",")]
+    if not sep or not key.isidentifier() or not all(items):
+        raise argparse.ArgumentTypeError(f"expected KEY=V1,V2,... (e.g. gamma=10,50), got {text!r}")
+    return key, [cli._gain_value(v) for v in items]
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return n
+
+
+def register(sub: Any) -> None:
+    """Add ``sweep`` to ``sub`` (an ``add_subparsers`` object)."""
+    from .controllers import CONTROLLERS
+    from .sweep import BACKENDS, METRICS
+
+    p = sub.add_parser(
+        "sweep",
+        help="grid of gains or scenario values x seeded Monte-Carlo trials, in parallel",
+        epilog=_EPILOG,
+        formatter_class=cli._Help,
+        description=cli._wrap(
+            "Simulate a controller over a grid of gains or scenario values and seeded "
+            "Monte-Carlo trials (payload, friction, disturbance, initial offset) on several "
+            "processes or a Dask cluster; write a CSV table and a figure."
+        ),
+    )
+    cli.add_scenario_options(p)
+    p.add_argument(
+        "--controller",
+        choices=list(CONTROLLERS),
+        default="robust_fel",
+        help="(default: robust_fel)",
+    )
+    p.add_argument(
+        "--grid",
+        type=_grid,
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="a swept value (repeatable: the cartesian product is run)",
+    )
+    p.add_argument(
+        "--gain",
+        type=cli._gain,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a controller argument common to every trial (repeatable)",
+    )
+    p.add_argument(
+        "--trials", type=_count, default=1, metavar="N", help="trials per grid point (default: 1)"
+    )
+    p.add_argument(
+        "--monte-carlo",
+        action="store_true",
+        help="perturb each trial: payload 0-2 kg, friction +-50 %%, disturbance x0-3, "
+        "initial offset up to 0.02 rad per joint",
+    )
+    p.add_argument("--backend", choices=BACKENDS, default="joblib", help="(default: joblib)")
+    p.add_argument(
+        "--jobs", type=_count, default=None, metavar="N", help="worker processes (default: cores)"
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="with --backend dask: a scheduler, e.g. tcp://host:8786 (default: a local cluster)",
+    )
+    p.add_argument(
+        "--metric", choices=METRICS, default="rms_cart_last", help="(default: rms_cart_last)"
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/sweep"),
+        metavar="DIR",
+        help="folder for sweep.csv, sweep.md and sweep.png / .svg (default: out/sweep)",
+    )
+    p.add_argument("--no-plot", dest="plot", action="store_false", help="write the tables only")
+    p.set_defaults(func=cmd_sweep)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``rfel-pin sweep ROBOT``."""
+    from .sweep import MonteCarlo, sweep
+
+    cli.check_output_dir(args.out, "--out")
+    if args.scheduler is not None and args.backend != "dask":
+        raise InvalidInput("--scheduler needs --backend dask")
+    keys = [k for k, _ in args.grid]
+    if len(set(keys)) != len(keys):
+        raise InvalidInput(f"--grid: each key once; got {', '.join(keys)}")
+    robot = cli._load(args.robot)
+    scenario = cli.scenario_from_args(args, robot)
+    kwargs = dict(args.gain)
+    if args.basis is not None:
+        kwargs["basis"] = args.basis
+    with cli._progress(args, f"sweep on {robot.name}") as bar:
+        result = sweep(
+            args.robot,
+            args.controller,
+            grid=dict(args.grid),
+            trials=args.trials,
+            monte_carlo=MonteCarlo() if args.monte_carlo else None,
+            scenario=scenario,
+            seed=args.seed,
+            controller_kwargs=kwargs,
+            backend=args.backend,
+            n_jobs=args.jobs,
+            scheduler=args.scheduler,
+            progress=lambda done, total: bar(done / total),
+        )
+    m = result.meta
+    print(
+        f"{len(result)} trials of {scenario.duration:g} s ({scenario.name}) on {robot.name}: "
+        f"{result.n_diverged} diverged, {m['wall_s']:.1f} s on {m['n_jobs']} "
+        f"worker(s) ({m['backend']})\n"
+    )
+    table = result.summary(args.metric)
+    print(table)
+    args.out.mkdir(parents=True, exist_ok=True)
+    written = [result.to_csv(args.out / "sweep.csv")]
+    written.append(cli._atomic_write(args.out / "sweep.md", table + "\n"))
+    if args.plot and keys:
+        for suffix in (".png", ".svg"):
+            path = args.out / f"sweep{suffix}"
+            result.figure(keys[0], args.metric, path=path)
+            written.append(path)
+    print()
+    for path in written:
+        print(f"wrote {path}")
+    return cli.EXIT_OK
