@@ -6,6 +6,7 @@ robot's dynamics, plus a robust term with a self-tuning bound (Theorem 1).  Pino
 """
 
 from .bases import Basis, PinocchioBasis, Table1Basis
+from .controllers import FEL, PD, AdaptiveFEL, ComputedTorque, Controller, RobustFEL
 from .exceptions import (
     FloatingBaseError,
     FrameNotFound,
@@ -21,11 +22,27 @@ from .exceptions import (
 )
 from .loading import list_robots, load_robot
 from .robot import Robot
+from .simulation import Plant, Scenario, SimulationResult, paper_scenario, simulate
+from .trajectories import CircleTrajectory, JointTrajectory, Trajectory
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "FEL",
+    "PD",
+    "AdaptiveFEL",
     "Basis",
+    "CircleTrajectory",
+    "ComputedTorque",
+    "Controller",
+    "JointTrajectory",
+    "Plant",
+    "RobustFEL",
+    "Scenario",
+    "SimulationResult",
+    "Trajectory",
+    "paper_scenario",
+    "simulate",
     "FloatingBaseError",
     "FrameNotFound",
     "InvalidGain",
