@@ -7,8 +7,10 @@ import pinocchio as pin
 
 from .._validation import FloatArray
 from ..exceptions import InvalidInput
-from ..robot import COULOMB_SMOOTHING, Robot
+from ..robot import _SCALAR_MAX_DOF, COULOMB_SMOOTHING, Robot, _polarize_floats
 from .base import Basis
+
+_regressor = pin.computeJointTorqueRegressor
 
 
 class PinocchioBasis(Basis):
@@ -71,7 +73,18 @@ class PinocchioBasis(Basis):
         self._fv_diag = flat[self._n_rb :: stride][: self.n]
         self._fc_diag = flat[self._n_rb + self.n :: stride][: self.n]
         self._v_eps = np.full(self.n, float(v_eps))
-        self._u, self._d = np.zeros(self.n), np.zeros(self.n)
+        # what slotine_li reads on every call, in one attribute
+        self._sl_workspace = (
+            robot.model,
+            robot._model_no_gravity,
+            robot._zero_v,
+            robot._half_v,
+            self._data,
+            np.zeros(self.n),  # u = (v + v_r) / 2
+            np.zeros(self.n),  # d = (v - v_r) / 2
+            self._rb,
+            self.n <= _SCALAR_MAX_DOF,
+        )
 
     def classic(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         y = pin.computeJointTorqueRegressor(self.robot.model, self._data, q, v, a)
@@ -84,10 +97,22 @@ class PinocchioBasis(Basis):
     def slotine_li(
         self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> FloatArray:
-        # without friction ``_rb`` is the whole of ``_out``; with it, a column block of it
-        self.robot._slotine_li_into(self._data, self._rb, q, v, v_r, a_r, u=self._u, d=self._d)
-        if self.friction:
+        # Robot._slotine_li_into inlined (the call costs more than the arithmetic around it);
+        # without friction ``rb`` is the whole of ``_out``, with it a column block of it
+        model, model0, zero, half, data, u, d, rb, small = self._sl_workspace
+        if small:
+            _polarize_floats(v, v_r, u, d)
+        else:
+            np.add(v, v_r, u)
+            np.multiply(u, half, u)
+            np.subtract(u, v_r, d)
+        y = _regressor(model, data, q, u, a_r)  # a fresh array: ours to modify
+        if self.friction:  # rb is strided: a copy into it costs less than a ufunc writing it
+            np.subtract(y, _regressor(model0, data, q, d, zero), y)
+            np.copyto(rb, y)
             self._fill_friction(v_r if self._at_reference else v)
+        else:
+            np.subtract(y, _regressor(model0, data, q, d, zero), rb)
         return self._out
 
     def _fill_friction(self, v: FloatArray) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import FloatArray
+from .base import apply_gain
 from .learning import SlotineLiController
 
 
@@ -33,9 +34,9 @@ class AdaptiveFEL(SlotineLiController):
     ) -> FloatArray:
         self._reference(q, v, q_d, v_d, a_d)
         y = self.basis.slotine_li(q, v, self.v_r, self.a_r)
-        np.matmul(self.K_D, self.s, out=self.tau_pd)
-        np.matmul(y, self.theta_hat, out=self.tau_nn)
-        np.add(self.tau_pd, self.tau_nn, out=self.tau)
+        apply_gain(self._K_D, self._K_D_diag, self.s, self.tau_pd)
+        np.dot(y, self.theta_hat, self.tau_nn)
+        np.add(self.tau_pd, self.tau_nn, self.tau)
         if not self.saturated:
             self._adapt_theta(y)
         self.steps += 1

@@ -29,6 +29,48 @@ from .._validation import FloatArray
 from ..exceptions import ControllerDiverged
 from ..robot import Robot
 
+_ndarray = np.ndarray
+_F64 = np.dtype(np.float64)
+
+
+class GainMatrix:
+    """A gain-matrix attribute (``K_D``, ``Lambda``, ``P``, ``K_p``, ``K_v``).
+
+    Stored as a read-only float array, with its diagonal in ``_<name>_diag`` when the matrix
+    is diagonal (the usual case) and ``None`` otherwise: the per-step code then multiplies by
+    the diagonal, which gives the numbers of the matrix product at a fraction of its cost.
+    Assign a new value to change a gain; the array is read-only so that an in-place edit,
+    which the cached diagonal would miss, raises instead.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+        self.attr = f"_{name}"
+
+    def __get__(self, obj: Any, objtype: Any = None) -> Any:
+        if obj is None:
+            return self
+        return obj.__dict__[self.attr]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        m = np.array(value, dtype=float)
+        m.flags.writeable = False
+        diag = None
+        if m.ndim == 2 and m.shape[0] == m.shape[1]:
+            d = np.diagonal(m).copy()
+            if not np.count_nonzero(m - np.diag(d)):
+                diag = d
+        obj.__dict__[self.attr] = m
+        obj.__dict__[f"{self.attr}_diag"] = diag
+
+
+def apply_gain(matrix: FloatArray, diag: FloatArray | None, x: FloatArray, out: FloatArray) -> None:
+    """``out = matrix @ x``, as ``diag * x`` when the matrix is diagonal (same numbers)."""
+    if diag is None:
+        np.matmul(matrix, x, out)
+    else:
+        np.multiply(diag, x, out)
+
 
 class ControllerSignals(NamedTuple):
     """A copy of the signals of the last step (zeros where a controller has no such part)."""
@@ -74,6 +116,7 @@ class Controller(ABC):
         self.data = robot.model.createData()  # own workspace, independent of robot.data
         nv = robot.nv
         self._nq, self._nv = robot.nq, nv
+        self._q_shape, self._v_shape = (robot.nq,), (nv,)
         self.tau = np.zeros(nv)
         self.tau_pd = np.zeros(nv)
         self.tau_nn = np.zeros(nv)
@@ -120,10 +163,27 @@ class Controller(ABC):
                 learning update is caught at the next call.  Call :meth:`reset` before
                 using the controller again.
         """
-        nq, nv = self._nq, self._nv
-        check.check_vectors_fast(
-            (("q", q, nq), ("v", v, nv), ("q_d", q_d, nq), ("v_d", v_d, nv), ("a_d", a_d, nv))
-        )
+        # Fast path: float64 ndarrays of the right shapes whose sum is finite (a NaN or an
+        # infinity anywhere makes it non-finite).  Anything else, or a mere overflow, goes
+        # through the precise checks, which name the culprit or convert (lists, other dtypes).
+        q_shape, v_shape = self._q_shape, self._v_shape
+        if not (
+            type(q) is type(v) is type(q_d) is type(v_d) is type(a_d) is _ndarray
+            and q.dtype is v.dtype is q_d.dtype is v_d.dtype is a_d.dtype is _F64
+            and q.shape == q_d.shape == q_shape
+            and v.shape == v_d.shape == a_d.shape == v_shape
+            and math.isfinite(
+                sum(q.tolist())
+                + sum(v.tolist())
+                + sum(q_d.tolist())
+                + sum(v_d.tolist())
+                + sum(a_d.tolist())
+            )
+        ):
+            nq, nv = self._nq, self._nv
+            q, v = check.vector("q", q, nq), check.vector("v", v, nv)
+            q_d, v_d = check.vector("q_d", q_d, nq), check.vector("v_d", v_d, nv)
+            a_d = check.vector("a_d", a_d, nv)
         try:
             t = float(t)
         except (TypeError, ValueError) as exc:
@@ -131,7 +191,7 @@ class Controller(ABC):
         if not math.isfinite(t):
             raise check.NonFiniteInput(f"t must be finite; got {t}")
         tau = self._compute(t, q, v, q_d, v_d, a_d)
-        if not math.isfinite(tau @ tau):  # NaN, infinity or overflow anywhere in tau
+        if not math.isfinite(tau.dot(tau)):  # NaN, infinity or overflow anywhere in tau
             raise self._divergence(t, tau)
         return tau.copy()
 
@@ -182,11 +242,11 @@ class Controller(ABC):
         once the actuator is back in range.  A leak (``sigma``-style decay towards
         ``theta0`` and 0 while saturated) still integrates the wrong error and also forgets
         what was learned: on the two-link arm started 0.5 rad off with 35 N m limits,
-        freezing leaves saturation after 0.5 s with ``||theta_hat|| <= 2.8`` (``theta0``:
-        2.83) and tracks to 0.15 mm; without freezing, or with a leak of 1 or 10 /s, the run
-        stays saturated for the whole 6 s (``||theta_hat||`` above 1000, 1.1-1.3 m error);
-        only a leak of 100 /s recovers, with ``||theta_hat||`` = 34 and ``rho_hat`` 170 times
-        larger (docs/robustness.md).
+        freezing leaves saturation after 0.54 s with ``||theta_hat|| <= 2.86`` (``theta0``:
+        2.83) and tracks to 0.23 mm; without freezing, or with a leak of 1 or 10 /s, the run
+        stays saturated for the whole 6 s (``||theta_hat||`` above 1000, errors of 0.13 to
+        1.2 m); only a leak of 100 /s recovers, with ``||theta_hat||`` = 33 and ``rho_hat``
+        165 times larger (``benchmarks/saturation.py``, docs/robustness.md).
         """
         self.saturated = bool(saturated)
 

@@ -10,7 +10,7 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import Robot
-from .base import Controller
+from .base import Controller, GainMatrix, apply_gain
 from .defaults import robot_scales
 
 
@@ -57,6 +57,14 @@ class ComputedTorque(Controller):
         self._nominal = (model_robot or robot).model
         self._ndata = self._nominal.createData()
         self._a = np.zeros(n)
+        self._tmp = np.zeros(n)
+
+    K_p = GainMatrix()
+    K_v = GainMatrix()
+    _K_p: FloatArray
+    _K_v: FloatArray
+    _K_p_diag: FloatArray | None
+    _K_v_diag: FloatArray | None
 
     def _compute(
         self,
@@ -68,10 +76,11 @@ class ComputedTorque(Controller):
         a_d: FloatArray,
     ) -> FloatArray:
         self._errors(q, v, q_d, v_d)
-        a = self._a
-        np.matmul(self.K_p, self.e, out=a)
-        a += self.K_v @ self.e_dot
-        a += a_d
+        a, tmp = self._a, self._tmp
+        apply_gain(self._K_p, self._K_p_diag, self.e, a)
+        apply_gain(self._K_v, self._K_v_diag, self.e_dot, tmp)
+        np.add(a, tmp, a)
+        np.add(a, a_d, a)
         self.tau[:] = pin.rnea(self._nominal, self._ndata, q, v, a)
         self.tau_nn[:] = pin.rnea(self._nominal, self._ndata, q, v, a_d)
         np.subtract(self.tau, self.tau_nn, out=self.tau_pd)

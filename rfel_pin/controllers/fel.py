@@ -11,6 +11,7 @@ from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import InvalidInput
 from ..robot import Robot
+from .base import GainMatrix, apply_gain
 from .learning import LearningController
 
 
@@ -56,6 +57,14 @@ class FEL(LearningController):
         self.phi_on = phi_on
         default = self._default_gamma() / float(np.diag(self.K_v).max()) if eta is None else None
         self.eta = self._gamma_matrix("eta", eta, default if default is not None else 0.0)
+        self._tmp = np.zeros(n)
+
+    K_p = GainMatrix()
+    K_v = GainMatrix()
+    _K_p: FloatArray
+    _K_v: FloatArray
+    _K_p_diag: FloatArray | None
+    _K_v_diag: FloatArray | None
 
     def _compute(
         self,
@@ -67,17 +76,19 @@ class FEL(LearningController):
         a_d: FloatArray,
     ) -> FloatArray:
         self._errors(q, v, q_d, v_d)
-        np.matmul(self.K_p, self.e, out=self.tau_pd)
-        self.tau_pd += self.K_v @ self.e_dot
+        tau_pd, tmp = self.tau_pd, self._tmp
+        apply_gain(self._K_p, self._K_p_diag, self.e, tau_pd)
+        apply_gain(self._K_v, self._K_v_diag, self.e_dot, tmp)
+        np.add(tau_pd, tmp, tau_pd)
         if self.phi_on == "desired":
             y = self.basis.classic(q_d, v_d, a_d)
         else:
             y = self.basis.classic(q, v, a_d)
-        np.matmul(y, self.theta_hat, out=self.tau_nn)
-        np.add(self.tau_pd, self.tau_nn, out=self.tau)
+        np.dot(y, self.theta_hat, self.tau_nn)
+        np.add(tau_pd, self.tau_nn, self.tau)
         self.s[:] = self.e_dot
         if not self.saturated:
-            self.theta_hat += self.dt * self._apply_gain(self.eta, y.T @ self.tau_pd)
+            self._learn(y, tau_pd, self.eta, 0.0)
         self.steps += 1
         return self.tau
 

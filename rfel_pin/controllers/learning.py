@@ -12,7 +12,7 @@ from .._validation import FloatArray
 from ..bases import Basis, make_basis
 from ..exceptions import InvalidGain, InvalidInput
 from ..robot import Robot
-from .base import Controller
+from .base import Controller, GainMatrix
 from .defaults import RobotScales, default_adaptation_gain, robot_scales
 
 
@@ -47,6 +47,12 @@ class LearningController(Controller):
         self._theta0_spec = theta0
         self.theta0 = self._initial_theta(theta0)
         self.theta_hat = self.theta0.copy()
+        # workspace of the learning laws: Y^T x, and dt or dt * rate filled into p entries
+        # (numpy multiplies by an array faster than by a Python float)
+        p = self.basis.p
+        self._grad = np.zeros(p)
+        self._step_p = np.zeros(p)
+        self._step_of: tuple[float, float | None] | None = None
 
     def _initial_theta(self, theta0: Any) -> FloatArray:
         p = self.basis.p
@@ -90,6 +96,24 @@ class LearningController(Controller):
     def _apply_gain(gain: FloatArray | float, x: FloatArray) -> FloatArray:
         return gain * x if isinstance(gain, float) else gain @ x
 
+    def _learn(self, y: FloatArray, x: FloatArray, rate: FloatArray | float, leak: float) -> None:
+        """Euler step ``theta_hat += dt rate (Y^T x - leak (theta_hat - theta0))``, in place."""
+        g = self._grad
+        np.dot(y.T, x, g)
+        if leak:
+            g -= leak * (self.theta_hat - self.theta0)
+        key: tuple[float, float | None]
+        if isinstance(rate, float):
+            key, step = (self.dt, rate), self.dt * rate
+        else:
+            key, step = (self.dt, None), self.dt
+            g = rate @ g
+        if self._step_of != key:
+            self._step_p.fill(step)
+            self._step_of = key
+        np.multiply(g, self._step_p, g)
+        np.add(self.theta_hat, g, self.theta_hat)
+
 
 class SlotineLiController(LearningController):
     """A learning controller on the filtered error ``s`` (Theorems 1 and 2).
@@ -132,17 +156,41 @@ class SlotineLiController(LearningController):
         )
         self.v_r = np.zeros(n)
         self.a_r = np.zeros(n)
-        self._le = np.zeros(n)
+        # e and edot side by side, and Lambda e and Lambda edot: one product for both
+        self._ee = np.zeros(2 * n)
+        self.e, self.e_dot = self._ee[:n], self._ee[n:]
+        self._le2 = np.zeros(2 * n)
+        self._le, self._led = self._le2[:n], self._le2[n:]
+        self._lam2 = np.zeros(2 * n)
+        self._lam2_of: FloatArray | None = None
+
+    Lambda = GainMatrix()
+    K_D = GainMatrix()
+    _Lambda: FloatArray
+    _K_D: FloatArray
+    _Lambda_diag: FloatArray | None
+    _K_D_diag: FloatArray | None
 
     def _reference(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
     ) -> None:
-        self._errors(q, v, q_d, v_d)
-        le = np.matmul(self.Lambda, self.e, out=self._le)
-        np.add(self.e_dot, le, out=self.s)
-        np.add(v_d, le, out=self.v_r)
-        np.matmul(self.Lambda, self.e_dot, out=self.a_r)
-        self.a_r += a_d
+        e, e_dot, le = self.e, self.e_dot, self._le
+        if self._nq == self._nv:
+            np.subtract(q_d, q, e)
+        else:
+            e[:] = pin.difference(self.model, q, q_d)
+        np.subtract(v_d, v, e_dot)
+        lam = self._Lambda_diag
+        if lam is None:
+            np.matmul(self._Lambda, e, le)
+            np.matmul(self._Lambda, e_dot, self._led)
+        else:
+            if self._lam2_of is not lam:
+                self._lam2, self._lam2_of = np.concatenate((lam, lam)), lam
+            np.multiply(self._lam2, self._ee, self._le2)
+        np.add(e_dot, le, self.s)
+        np.add(v_d, le, self.v_r)
+        np.add(self._led, a_d, self.a_r)
 
     def _filtered_error(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray
@@ -155,10 +203,7 @@ class SlotineLiController(LearningController):
     def _adapt_theta(self, y: FloatArray) -> None:
         """Euler step of ``theta_hat_dot = Gamma (Y^T s - sigma_theta (theta_hat - theta0))``
         ((20), (30); the leak is off by default)."""
-        g = y.T @ self.s
-        if self.sigma_theta:
-            g -= self.sigma_theta * (self.theta_hat - self.theta0)
-        self.theta_hat += self.dt * self._apply_gain(self.Gamma, g)
+        self._learn(y, self.s, self.Gamma, self.sigma_theta)
 
     def _theta_energy(self, theta_true: FloatArray) -> float:
         """``1/2 theta_tilde^T Gamma^-1 theta_tilde`` (the weight term of (22) and (32))."""

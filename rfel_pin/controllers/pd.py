@@ -9,7 +9,7 @@ import numpy as np
 from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import Robot
-from .base import Controller
+from .base import Controller, GainMatrix, apply_gain
 from .defaults import robot_scales
 
 
@@ -33,6 +33,14 @@ class PD(Controller):
         n = robot.nv
         self.K_p = check.gain_matrix("K_p", (sc.kappa / 2) ** 2 * sc.m if K_p is None else K_p, n)
         self.K_v = check.gain_matrix("K_v", sc.kappa * sc.m if K_v is None else K_v, n)
+        self._tmp = np.zeros(n)
+
+    K_p = GainMatrix()
+    K_v = GainMatrix()
+    _K_p: FloatArray
+    _K_v: FloatArray
+    _K_p_diag: FloatArray | None
+    _K_v_diag: FloatArray | None
 
     def _compute(
         self,
@@ -44,9 +52,11 @@ class PD(Controller):
         a_d: FloatArray,
     ) -> FloatArray:
         self._errors(q, v, q_d, v_d)
-        np.matmul(self.K_p, self.e, out=self.tau_pd)
-        self.tau_pd += self.K_v @ self.e_dot
-        self.tau[:] = self.tau_pd
+        tau_pd, tmp = self.tau_pd, self._tmp
+        apply_gain(self._K_p, self._K_p_diag, self.e, tau_pd)
+        apply_gain(self._K_v, self._K_v_diag, self.e_dot, tmp)
+        np.add(tau_pd, tmp, tau_pd)
+        self.tau[:] = tau_pd
         self.s[:] = self.e_dot
         self.steps += 1
         return self.tau

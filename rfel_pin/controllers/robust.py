@@ -12,6 +12,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis
 from ..robot import Robot
+from .base import GainMatrix, apply_gain
 from .defaults import max_inverse_inertia
 from .learning import SlotineLiController
 
@@ -73,6 +74,10 @@ class RobustFEL(SlotineLiController):
 
     name = "robust_fel"
 
+    P = GainMatrix()
+    _P: FloatArray
+    _P_diag: FloatArray | None
+
     def __init__(
         self,
         robot: Robot,
@@ -121,7 +126,6 @@ class RobustFEL(SlotineLiController):
         self._cap: float | None = None
         self._decay = math.exp(-self.alpha * self.dt)
         self._Ps = np.zeros(robot.nv)
-        self._y_rho = np.ones(3)
         self.reset()
 
     def reset(self) -> None:
@@ -144,38 +148,39 @@ class RobustFEL(SlotineLiController):
         if self._cap is None:
             self._cap = self.boundary_cap(q)
         self._reference(q, v, q_d, v_d, a_d)
-        s = self.s
+        s, tau, tau_r, a_hat = self.s, self.tau, self.tau_r, self.a_hat
         y = self.basis.slotine_li(q, v, self.v_r, self.a_r)
-        np.matmul(self.K_D, s, out=self.tau_pd)
-        np.matmul(y, self.theta_hat, out=self.tau_nn)
+        apply_gain(self._K_D, self._K_D_diag, s, self.tau_pd)
+        np.dot(y, self.theta_hat, self.tau_nn)
 
         # bound estimate (15) and robust term (19) in the P-norm
-        eb = math.sqrt(float(self.e @ self.e) + float(self.e_dot @ self.e_dot))
-        y_rho = self._y_rho
-        y_rho[1], y_rho[2] = eb, eb * eb
-        rho = float(self.a_hat @ y_rho)
-        ps = np.matmul(self.P, s, out=self._Ps)
-        ns = math.sqrt(max(float(s @ ps), 0.0))
+        # on floats: ||ebar|| from the stacked [e; edot], rho_hat = Y_rho^T a_hat
+        eb2 = float(self._ee.dot(self._ee))
+        eb = math.sqrt(eb2)
+        a0, a1, a2 = a_hat.tolist()
+        rho = a0 + a1 * eb + a2 * eb2
+        ps = self._Ps
+        apply_gain(self._P, self._P_diag, s, ps)
+        ns = math.sqrt(max(float(s.dot(ps)), 0.0))
         phi = self.Phi
         if self.Phi_min > phi:
             phi = self.Phi_min
         if self.sampled_boundary and rho * rho * self._cap > phi:
             phi = rho * rho * self._cap
-        if rho * ns > phi:
-            np.multiply(ps, rho / ns, out=self.tau_r)
-        else:
-            np.multiply(ps, rho * rho / phi, out=self.tau_r)
+        np.multiply(ps, rho / ns if rho * ns > phi else rho * rho / phi, tau_r)
         self.rho_hat, self.Phi_eff, self.s_norm = rho, phi, ns
 
-        np.add(self.tau_pd, self.tau_nn, out=self.tau)
-        self.tau += self.tau_r
+        np.add(self.tau_pd, self.tau_nn, tau)
+        np.add(tau, tau_r, tau)
 
         # learning laws (20), (28) and the boundary layer, explicit Euler over dt
         if not self.saturated:
             self._adapt_theta(y)
-            a = self.a_hat
-            a += self.dt * (self.gamma * ns * y_rho - self.sigma * a)
-            np.maximum(a, 0.0, out=a)
+            # a_hat += dt (gamma ||s||_P y_rho - sigma a_hat), then a_hat >= 0, on floats
+            dt, gn, sigma = self.dt, self.gamma * ns, self.sigma
+            a_hat[0] = max(a0 + dt * (gn - sigma * a0), 0.0)
+            a_hat[1] = max(a1 + dt * (gn * eb - sigma * a1), 0.0)
+            a_hat[2] = max(a2 + dt * (gn * eb2 - sigma * a2), 0.0)
         self.Phi *= self._decay
         self.steps += 1
         return self.tau
