@@ -64,6 +64,12 @@ class GainMatrix:
         obj.__dict__[f"{self.attr}_diag"] = diag
 
 
+def _stacked_square_sum(stack: FloatArray, *arrays: FloatArray) -> float:
+    """``sum x^2`` over the concatenated ``arrays`` (written into ``stack``)."""
+    np.concatenate(arrays, out=stack)
+    return float(stack.dot(stack))
+
+
 def apply_gain(matrix: FloatArray, diag: FloatArray | None, x: FloatArray, out: FloatArray) -> None:
     """``out = matrix @ x``, as ``diag * x`` when the matrix is diagonal (same numbers)."""
     if diag is None:
@@ -117,6 +123,8 @@ class Controller(ABC):
         nv = robot.nv
         self._nq, self._nv = robot.nq, nv
         self._q_shape, self._v_shape = (robot.nq,), (nv,)
+        # above ~8 joints, one concatenate and one dot beat five Python sums (step's check)
+        self._check_stack = np.zeros(2 * robot.nq + 3 * nv) if nv > 8 else None
         self.tau = np.zeros(nv)
         self.tau_pd = np.zeros(nv)
         self.tau_nn = np.zeros(nv)
@@ -163,10 +171,11 @@ class Controller(ABC):
                 learning update is caught at the next call.  Call :meth:`reset` before
                 using the controller again.
         """
-        # Fast path: float64 ndarrays of the right shapes whose sum is finite (a NaN or an
-        # infinity anywhere makes it non-finite).  Anything else, or a mere overflow, goes
-        # through the precise checks, which name the culprit or convert (lists, other dtypes).
-        q_shape, v_shape = self._q_shape, self._v_shape
+        # Fast path: float64 ndarrays of the right shapes whose sum (or, for many joints,
+        # sum of squares) is finite: a NaN or an infinity anywhere makes it non-finite.
+        # Anything else, or a mere overflow, goes through the precise checks, which name the
+        # culprit or convert (lists, other dtypes).
+        q_shape, v_shape, stack = self._q_shape, self._v_shape, self._check_stack
         if not (
             type(q) is type(v) is type(q_d) is type(v_d) is type(a_d) is _ndarray
             and q.dtype is v.dtype is q_d.dtype is v_d.dtype is a_d.dtype is _F64
@@ -178,6 +187,8 @@ class Controller(ABC):
                 + sum(q_d.tolist())
                 + sum(v_d.tolist())
                 + sum(a_d.tolist())
+                if stack is None
+                else _stacked_square_sum(stack, q, v, q_d, v_d, a_d)
             )
         ):
             nq, nv = self._nq, self._nv

@@ -12,6 +12,7 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import COULOMB_SMOOTHING, Robot, smooth_sign
+from .disturbance import Sinusoids
 
 Disturbance = Callable[[float], FloatArray]
 
@@ -235,12 +236,13 @@ class Plant:
 
         For two or three joints one numpy call costs more than the arithmetic it does, so
         the state is kept in Python floats and only the forward dynamics sees arrays; the
-        operations are those of the general loop, in the same order (with ``math.tanh``).
+        operations are those of the general loop, in the same order (with ``math.tanh``, and
+        ``math.sin`` for a :class:`~rfel_pin.simulation.disturbance.Sinusoids` disturbance).
         """
         n = self.model.nv
         h = dt / substeps
         hh, h6 = 0.5 * h, h / 6.0
-        model, data, aba, tanh = self.model, self.data, pin.aba, math.tanh
+        model, data, aba, tanh, sin = self.model, self.data, pin.aba, math.tanh, math.sin
         qb, vb, tb = self._small_q, self._small_v, self._tau_total
         tau_l = tau.tolist()
         fv, fc, v_eps = self.friction_v.tolist(), self.friction_c.tolist(), self.v_eps
@@ -249,12 +251,27 @@ class Plant:
         d_buf = self._d_value
         d_time, d_val = math.nan, [0.0] * n
         idx = range(n)
+        sines = None
+        if type(disturbance) is Sinusoids and disturbance.amplitude.size == n:
+            # its A sin(w t + p), evaluated here on floats (a numpy call per term costs more)
+            sines = list(
+                zip(
+                    disturbance.amplitude.tolist(),
+                    disturbance.omega.tolist(),
+                    disturbance.phase.tolist(),
+                    strict=True,
+                )
+            )
 
         def acc(qs: list[float], vs: list[float], ts: float) -> list[float]:
             nonlocal d_time, d_val
             if disturbance is not None and ts != d_time:
-                d_buf[:] = disturbance(ts)  # any (nv,) sequence, as in the general loop
-                d_val, d_time = d_buf.tolist(), ts
+                if sines is not None:
+                    d_val = [a * sin(w * ts + p) for a, w, p in sines]
+                else:
+                    d_buf[:] = disturbance(ts)  # any (nv,) sequence, as in the general loop
+                    d_val = d_buf.tolist()
+                d_time = ts
             for i in idx:
                 x = vs[i]
                 qb[i] = qs[i]

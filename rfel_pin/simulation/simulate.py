@@ -285,10 +285,11 @@ def _diverged(
 ) -> tuple[str, int | None] | None:
     """``(quantity, joint)`` when the state, torque or (every 64 steps) an estimate diverged."""
     limit2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT
-    for name, arr in (("v", v), ("tau", tau), ("q", q)):
-        if not arr.dot(arr) < limit2:  # also catches NaN
-            bad = ~np.isfinite(arr) | (np.abs(arr) > DIVERGENCE_LIMIT)
-            return name, int(np.flatnonzero(bad)[0]) if bad.any() else None
+    if not v.dot(v) + tau.dot(tau) + q.dot(q) < limit2:  # one test for all (NaN fails it)
+        for name, arr in (("v", v), ("tau", tau), ("q", q)):
+            if not arr.dot(arr) < limit2:
+                bad = ~np.isfinite(arr) | (np.abs(arr) > DIVERGENCE_LIMIT)
+                return name, int(np.flatnonzero(bad)[0]) if bad.any() else None
     if k % 64 == 0 and controller.theta_hat.size:
         w = float(controller.theta_hat.dot(controller.theta_hat))
         if not math.isfinite(w) or not math.isfinite(controller.rho_hat):
