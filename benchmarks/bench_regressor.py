@@ -12,7 +12,7 @@ regressor needs two Pinocchio calls (MATH.md section 2), so 2x is the floor.
 
 Usage::
 
-    python benchmarks/bench_regressor.py [--robots twolink ur5 panda] [--json FILE]
+    python benchmarks/bench_regressor.py [--robots twolink ur5 panda baxter talos] [--json FILE]
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import common  # benchmarks/common.py (this folder is on sys.path when run as a script)
 import numpy as np
 import pinocchio as pin
 
@@ -46,8 +47,9 @@ def time_call(fn: Callable[[], Any], *, repeat: int, rounds: int) -> tuple[float
 
 
 def bench_robot(name: str, *, repeat: int, rounds: int, seed: int = 0) -> dict[str, Any]:
-    """Time the four calls on robot ``name`` at one seeded random state."""
-    robot = load_robot(name)
+    """Time the four calls on robot ``name`` (a registry name or one of
+    :data:`common.MODELS`) at one seeded random state."""
+    robot = common.model(name) if name in common.MODELS else load_robot(name)
     rng = np.random.default_rng(seed)
     q = robot.random_configuration(rng)
     v, a, v_r, a_r = rng.normal(size=(4, robot.nv))
@@ -90,7 +92,7 @@ def markdown(results: Sequence[dict[str, Any]]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--robots", nargs="+", default=["twolink", "ur5", "panda"])
+    parser.add_argument("--robots", nargs="+", default=list(common.MODELS))
     parser.add_argument("--repeat", type=int, default=2000, help="calls per round")
     parser.add_argument("--rounds", type=int, default=15, help="rounds (best is reported)")
     parser.add_argument("--json", metavar="FILE", help="also write the raw figures as JSON")
