@@ -18,6 +18,7 @@ Examples::
 
     .venv/bin/python benchmarks/long_run.py --robot twolink --sigma 0.01
     .venv/bin/python benchmarks/long_run.py --robot panda --sigma 0 --json panda_sigma0.json
+    .venv/bin/python benchmarks/long_run.py --robot twolink --sigma 0.01 --sigma-theta 0.01
 
 A run of 600 s takes minutes (twolink) to tens of minutes (panda): start it with ``nohup``.
 Ctrl-C stops it cleanly: :func:`~rfel_pin.simulation.simulate` returns the partial result and
@@ -209,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robot", choices=("twolink", "panda"), default="twolink")
     parser.add_argument("--sigma", type=float, default=0.01, help="sigma-modification [1/s]")
+    parser.add_argument(
+        "--sigma-theta", type=float, default=0.0, help="leak of the weights to theta0 [1/s]"
+    )
     parser.add_argument("--duration", type=float, default=600.0, help="simulated time [s]")
     parser.add_argument("--report-every", type=float, default=60.0, help="[s] between reports")
     parser.add_argument("--record-every", type=int, default=10, help="keep every k-th step")
@@ -217,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     robot, trajectory, scenario = case(args.robot)
-    ctrl = RobustFEL(robot, dt=scenario.dt, sigma=args.sigma)
+    ctrl = RobustFEL(robot, dt=scenario.dt, sigma=args.sigma, sigma_theta=args.sigma_theta)
     plant = scenario.plant(robot, seed=0)
     limit = plant.torque_limit if plant.torque_limit is not None else np.full(robot.nv, np.inf)
     period = float(trajectory.period or 2.0)
@@ -255,6 +259,7 @@ def main(argv: list[str] | None = None) -> int:
         "robot": args.robot,
         "scenario": scenario.name,
         "sigma": args.sigma,
+        "sigma_theta": args.sigma_theta,
         "duration": args.duration,
         "status": result.status,
         "wall_s": round(wall, 1),

@@ -26,7 +26,14 @@ import pytest
 from rfel_pin import Robot
 from rfel_pin.controllers import FEL, PD, AdaptiveFEL, RobustFEL
 from rfel_pin.exceptions import ControllerDiverged, NonFiniteInput, SimulationDiverged
-from rfel_pin.simulation import Plant, Scenario, SimulationResult, paper_disturbance, simulate
+from rfel_pin.simulation import (
+    Plant,
+    Scenario,
+    SimulationResult,
+    paper_disturbance,
+    paper_scenario,
+    simulate,
+)
 from rfel_pin.simulation import result as result_module
 from rfel_pin.trajectories import CircleTrajectory, TrajectorySample
 
@@ -177,20 +184,40 @@ def test_step_rejects_bad_input_without_touching_the_state(
 
 # ---------------------------------------------------------------------------- saturation
 @pytest.mark.parametrize("cls", [FEL, AdaptiveFEL, RobustFEL])
-def test_saturation_report_freezes_the_estimates(
+def test_saturation_report_freezes_and_relaxes_the_estimates(
     cls: type[Any], twolink: Robot, circle: CircleTrajectory
 ) -> None:
-    """After report_saturation(True) a step leaves theta_hat and a_hat unchanged."""
+    """report_saturation(True) moves the estimates towards their priors by dt r, and the
+    next step does not integrate the learning laws; report_saturation(False) learns again."""
     ctrl = cls(twolink, dt=DT)
     q_d, v_d, a_d = circle.sample(0.0)
     q = q_d + np.array([0.05, -0.05])
+    offset = np.linspace(-1.0, 1.0, ctrl.theta_hat.size)
+    ctrl.theta_hat += offset
+    a0 = getattr(ctrl, "a0", np.zeros(3))
+    ctrl.a_hat = a0 + 1.0
     ctrl.report_saturation(True)
+    k = DT * ctrl.saturation_relax
+    np.testing.assert_allclose(ctrl.theta_hat - ctrl.theta0, (1 - k) * offset, rtol=1e-12)
+    a_expected = a0 + (1 - k) if hasattr(ctrl, "a0") else a0 + 1.0
+    np.testing.assert_allclose(ctrl.a_hat, a_expected, rtol=1e-12)
     theta, a_hat = ctrl.theta_hat.copy(), ctrl.a_hat.copy()
     ctrl.step(0.0, q, v_d, q_d, v_d, a_d)
     assert np.array_equal(ctrl.theta_hat, theta) and np.array_equal(ctrl.a_hat, a_hat)
     ctrl.report_saturation(False)
     ctrl.step(DT, q, v_d, q_d, v_d, a_d)
     assert not np.array_equal(ctrl.theta_hat, theta)
+
+
+def test_pure_freeze_keeps_the_estimates(twolink: Robot) -> None:
+    """With saturation_relax = 0 a saturated report changes nothing."""
+    ctrl = RobustFEL(twolink, dt=DT)
+    ctrl.saturation_relax = 0.0
+    ctrl.theta_hat += 1.0
+    ctrl.a_hat = ctrl.a_hat + 1.0
+    theta, a_hat = ctrl.theta_hat.copy(), ctrl.a_hat.copy()
+    ctrl.report_saturation(True)
+    assert np.array_equal(ctrl.theta_hat, theta) and np.array_equal(ctrl.a_hat, a_hat)
 
 
 class NoFreeze(RobustFEL):
@@ -236,6 +263,24 @@ def test_saturation_recovers_without_wind_up(twolink: Robot, circle: CircleTraje
     assert wound_up.weight_norm.max() > 100 * theta0
     assert wound_up.metrics()["rms_cart_last"] > 100 * m["rms_cart_last"]
     assert np.abs(wound_up.tau).max() <= LIMIT + 1e-12
+
+
+def test_a_model_learnt_into_saturation_is_undone(twolink: Robot, circle: CircleTrajectory) -> None:
+    """Monte-Carlo draw 12 of benchmarks/monte_carlo.py: the first 20 ms teach a wrong model
+    that holds the torque at its 300 N m limit.  A pure freeze keeps it (error > 1 m); the
+    relaxation towards theta0 undoes it and the arm tracks to below 1 mm."""
+    scenario = paper_scenario().with_(
+        payload=0.5016, friction_v=2.8935, friction_c=2.1701, disturbance_scale=0.568
+    )
+    q0 = circle.q_start + np.array([-0.0641, -0.0300])
+    errors = {}
+    for relax in (0.0, RobustFEL.saturation_relax):
+        ctrl = RobustFEL(twolink, dt=DT)
+        ctrl.saturation_relax = relax
+        result = simulate(twolink, ctrl, circle, 6.0, scenario=scenario, q0=q0)
+        errors[relax] = result.metrics()["rms_cart_last"]
+    assert errors[0.0] > 0.1
+    assert errors[RobustFEL.saturation_relax] < 1e-3
 
 
 # ---------------------------------------------------------------------------- interrupts

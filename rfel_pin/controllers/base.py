@@ -104,14 +104,20 @@ class Controller(ABC):
     :func:`~rfel_pin.simulation.simulate`) and :meth:`reset`.
 
     Actuator saturation: after each step, tell the controller whether its torque was
-    clipped with :meth:`report_saturation`; learning controllers freeze their estimates on
-    the step that follows a clipped torque (anti-wind-up; see that method for why freezing
-    beats leaking).  A non-finite torque from :meth:`step` raises
-    :class:`~rfel_pin.exceptions.ControllerDiverged` instead of reaching the actuators.
+    clipped with :meth:`report_saturation`; learning controllers then stop integrating their
+    learning laws and relax their estimates towards ``theta0`` and ``a0`` (anti-wind-up; see
+    that method for why this beats learning through, leaking, or a pure freeze).  A
+    non-finite torque from :meth:`step` raises :class:`~rfel_pin.exceptions.ControllerDiverged`
+    instead of reaching the actuators.
     """
 
     #: Short name used by the CLI and in tables.
     name: str = "controller"
+
+    #: Rate [1/s] at which learning controllers relax ``theta_hat`` and ``a_hat`` back to
+    #: ``theta0`` and ``a0`` while the actuators saturate (see :meth:`report_saturation`);
+    #: set it on an instance, 0 for a pure freeze.
+    saturation_relax: float = 20.0
 
     def __init__(self, robot: Robot, *, dt: float) -> None:
         if not isinstance(robot, Robot):
@@ -136,8 +142,8 @@ class Controller(ABC):
         self.Phi = 0.0
         self.a_hat = np.zeros(3)
         self.theta_hat = np.zeros(0)
-        #: Joints whose torque was clipped at the last step (set by the simulator or by a
-        #: user loop through :meth:`report_saturation`); learning freezes while saturated.
+        #: Whether the last torque was clipped (set by the simulator or by a user loop
+        #: through :meth:`report_saturation`); learning freezes and relaxes while saturated.
         self.saturated = False
         self.steps = 0
 
@@ -236,30 +242,53 @@ class Controller(ABC):
         """Tell the controller whether the torque it returned last was clipped by the actuators.
 
         :func:`~rfel_pin.simulation.simulate` calls this after every step; a user loop with
-        torque limits should too.  The next :meth:`step` still computes its torque, but the
-        learning controllers then **freeze** their adaptation: ``theta_hat`` and ``a_hat``
-        keep their values for that step (the boundary layer ``Phi`` keeps decaying).  The
-        error measured at a step is the response to the torque applied over the previous
-        period, so when that torque was clipped the error reflects the actuator, not the
-        model.
+        torque limits should too.  While saturated the learning controllers **freeze and
+        relax**: the next :meth:`step` computes its torque as usual but does not integrate
+        the learning laws (no error-driven change of ``theta_hat`` or ``a_hat``; the boundary
+        layer ``Phi`` keeps decaying), and each saturated report moves both estimates back
+        towards their initial values, ``theta0`` and ``a0``, at the rate
+        :attr:`saturation_relax` [1/s] (``x -= dt r (x - x0)``).  The error measured at a step
+        is the response to the torque applied over the previous period, so when that torque
+        was clipped the error reflects the actuator, not the model.
 
-        **Why freeze rather than leak.**  The stability proofs (Theorem 1's (22)-(27),
-        Theorem 2's (32)) assume the commanded torque is applied; while it is clipped the
-        closed loop (12) has an extra term ``tau_applied - tau_cmd`` that no parameter can
-        explain, and the laws (20), (21) would integrate it as model error: the weights and
-        the bound estimate grow, the robust term ``rho_hat`` grows with them, the command
-        saturates harder, and the loop never leaves saturation (wind-up).  Freezing keeps
-        the estimates learned before the clipping, which are the best model available
-        once the actuator is back in range.  A leak (``sigma``-style decay towards
-        ``theta0`` and 0 while saturated) still integrates the wrong error and also forgets
-        what was learned: on the two-link arm started 0.5 rad off with 35 N m limits,
-        freezing leaves saturation after 0.54 s with ``||theta_hat|| <= 2.86`` (``theta0``:
-        2.83) and tracks to 0.23 mm; without freezing, or with a leak of 1 or 10 /s, the run
-        stays saturated for the whole 6 s (``||theta_hat||`` above 1000, errors of 0.13 to
-        1.2 m); only a leak of 100 /s recovers, with ``||theta_hat||`` = 33 and ``rho_hat``
-        165 times larger (``benchmarks/saturation.py``, docs/robustness.md).
+        **Why not learn through the clipping (or leak while learning).**  The stability
+        proofs (Theorem 1's (22)-(27), Theorem 2's (32)) assume the commanded torque is
+        applied; while it is clipped the closed loop (12) has an extra term
+        ``tau_applied - tau_cmd`` that no parameter can explain, and the laws (20), (21)
+        integrate it as model error: the weights and the bound estimate grow, the robust term
+        grows with them, the command saturates harder and the loop never leaves saturation
+        (wind-up).  On the two-link arm started 0.5 rad off with 35 N m limits
+        (``benchmarks/saturation.py``), learning through stays saturated for the whole 6 s
+        with ``||theta_hat||`` above 1000 and errors of 0.13 m; a leak of 1 or 10 /s on top
+        of the learning does not help; freezing (with or without the relaxation below)
+        leaves saturation after 0.54-0.58 s, keeps ``||theta_hat|| <= 2.9`` (``theta0``:
+        2.83) and tracks to 0.25 mm.
+
+        **Why relax rather than only freeze.**  A fast transient can teach the weights a
+        wrong, non-physical model (an inertia estimate that is not positive definite) in a
+        few milliseconds, before the torque reaches its limits; that model can itself be
+        what holds the actuators at their limits, and a pure freeze then keeps it, and the
+        saturation, for good.  This happened in 5 of 200 Monte-Carlo draws on the two-link
+        arm (errors of 7 mm to 2.1 m; ``benchmarks/monte_carlo.py``, docs/robustness.md).
+        Relaxing towards the URDF prior undoes such a model in a few ``1 / r`` while never
+        integrating the actuator-dominated error; with the default ``r = 20 /s`` those 5
+        draws track to 0.4 mm and the saturation benchmark is unchanged.  The price is that a
+        saturation lasting much longer than ``1 / r`` forgets what was learned (back to
+        ``theta0``).  Set ``saturation_relax = 0`` for a pure freeze.
         """
         self.saturated = bool(saturated)
+        if self.saturated and self.saturation_relax:
+            self._relax_estimates()
+
+    def _relax_estimates(self) -> None:
+        """One step of ``x -= dt r (x - x0)`` for ``theta_hat`` and ``a_hat`` (when learned)."""
+        k = min(1.0, self.dt * self.saturation_relax)
+        theta0 = getattr(self, "theta0", None)
+        if theta0 is not None and self.theta_hat.size:
+            self.theta_hat -= k * (self.theta_hat - theta0)
+        a0 = getattr(self, "a0", None)
+        if a0 is not None:
+            self.a_hat -= k * (self.a_hat - a0)
 
     @property
     def signals(self) -> ControllerSignals:

@@ -41,12 +41,13 @@ class RobustFEL(SlotineLiController):
 
     **Saturation.**  While the actuators clip the torque (reported through
     :meth:`~rfel_pin.controllers.Controller.report_saturation`), the laws (20) and (28) are
-    frozen, ``theta_hat`` and ``a_hat`` alike: the Lyapunov argument (22)-(27) does not hold
-    while the input is clipped, and the error then reflects the actuator, not the model, so
-    integrating it winds both estimates up (``rho_hat`` grows, the command saturates harder).
-    A leak would keep integrating the wrong error and forget what was learned; freezing keeps
-    the last good model for when the actuator is back in range.  ``sigma`` stays a leak
-    towards 0 of ``a_hat`` in normal operation only (28).
+    not integrated, for ``theta_hat`` and ``a_hat`` alike: the Lyapunov argument (22)-(27)
+    does not hold while the input is clipped, and the error then reflects the actuator, not
+    the model, so integrating it winds both estimates up (``rho_hat`` grows, the command
+    saturates harder).  Instead both estimates relax towards ``theta0`` and ``a0`` at
+    ``saturation_relax`` (20 /s by default), which undoes a wrong model that is itself
+    holding the actuators at their limits; see ``report_saturation`` for the measurements
+    behind this choice.
 
     **Deviations (optional, documented).**  ``Phi_min`` floors the boundary layer.  With
     ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain ``k =

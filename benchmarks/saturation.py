@@ -1,0 +1,112 @@
+"""Anti-wind-up: freezing the adaptation while saturated, against learning through it or leaking.
+
+The two-link arm tracks the paper's circle with the paper's friction and disturbance, but its
+torques are clipped at ``--limit`` N m and it starts ``--offset`` rad away from ``q_d(0)`` on
+both joints (opposite signs), so the first fraction of a second saturates.  Policies, applied
+on the step after a clipped torque:
+
+* ``freeze + relax`` (the library's): the laws are not integrated, and ``theta_hat`` and
+  ``a_hat`` relax towards ``theta0`` and ``a0`` at ``saturation_relax`` = 20 /s;
+* ``freeze``: the same with ``saturation_relax = 0``: the estimates keep their values;
+* ``learn``: the laws run on as if nothing was clipped (no anti-wind-up);
+* ``leak <r>``: the laws run on and both estimates also decay at rate ``r`` [1/s] towards
+  ``theta0`` and 0 (a sigma-modification switched on by saturation).
+
+Example::
+
+    .venv/bin/python benchmarks/saturation.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+import numpy as np
+
+from rfel_pin import load_robot
+from rfel_pin.controllers import RobustFEL
+from rfel_pin.simulation import Plant, paper_disturbance, simulate
+from rfel_pin.trajectories import CircleTrajectory
+
+
+class FreezeOnly(RobustFEL):
+    """The library's anti-wind-up without the relaxation: a pure freeze."""
+
+    saturation_relax = 0.0
+
+
+class Learn(RobustFEL):
+    """Ignores the saturation reports: adapts through the clipping."""
+
+    def report_saturation(self, saturated: bool) -> None:
+        self.saturated = False
+
+
+def leaking(rate: float) -> type[RobustFEL]:
+    """A RobustFEL that adapts through saturation but leaks both estimates at ``rate``."""
+
+    class Leak(RobustFEL):
+        def report_saturation(self, saturated: bool) -> None:
+            self.saturated = False
+            self._leak = bool(saturated)
+
+        def _compute(self, *args: Any) -> Any:
+            theta, a_hat = self.theta_hat.copy(), self.a_hat.copy()
+            tau = super()._compute(*args)
+            if getattr(self, "_leak", False):
+                self.theta_hat -= self.dt * rate * (theta - self.theta0)
+                self.a_hat -= self.dt * rate * a_hat
+            return tau
+
+    return Leak
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--limit", type=float, default=35.0, help="torque limit [N m]")
+    parser.add_argument("--offset", type=float, default=0.5, help="initial offset [rad]")
+    parser.add_argument("--duration", type=float, default=6.0, help="simulated time [s]")
+    args = parser.parse_args(argv)
+
+    robot = load_robot("twolink")
+    circle = CircleTrajectory.paper(robot)
+    policies: list[tuple[str, type[RobustFEL]]] = [
+        ("freeze + relax 20/s (library)", RobustFEL),
+        ("freeze", FreezeOnly),
+        ("learn", Learn),
+    ]
+    policies += [(f"leak {r:g}/s", leaking(r)) for r in (1.0, 10.0, 100.0)]
+    print(
+        f"twolink, paper friction and disturbance, |tau| <= {args.limit:g} N m, q0 = q_d(0) + "
+        f"({args.offset:g}, {-args.offset:g}) rad, {args.duration:g} s\n"
+    )
+    print(
+        "| policy | saturated steps | last saturated [s] | max ||theta_hat|| "
+        "(||theta0||) | max rho_hat [N m] | last-period RMS [mm] |"
+    )
+    print("|---|---|---|---|---|---|")
+    for label, cls in policies:
+        plant = Plant(
+            robot,
+            friction_v=2.0,
+            friction_c=1.5,
+            disturbance=paper_disturbance(),
+            torque_limit=[args.limit, args.limit],
+        )
+        ctrl = cls(robot, dt=1e-3)
+        q0 = circle.q_start + np.array([args.offset, -args.offset])
+        res = simulate(robot, ctrl, circle, args.duration, plant=plant, q0=q0)
+        sat = (np.abs(res.tau) >= args.limit - 1e-9).any(axis=1)
+        last = f"{res.t[sat].max():.3f}" if sat.any() else "-"
+        print(
+            f"| {label} | {100 * sat.mean():.1f} % | {last} | {res.weight_norm.max():.3g} "
+            f"({np.linalg.norm(ctrl.theta0):.3g}) | {res.rho_hat.max():.4g} | "
+            f"{1e3 * res.metrics()['rms_cart_last']:.3g} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
