@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -66,25 +68,34 @@ class PinocchioBasis(Basis):
             self.groups["viscous"] = tuple(range(self._n_rb, self._n_rb + n))
             self.groups["coulomb"] = tuple(range(self._n_rb + n, self._n_rb + 2 * n))
         self._out = np.zeros((self.n, self.p))
-        self._rb = self._out[:, : self._n_rb]
         self._diag = np.arange(self.n)
-        # strided views of the diagonals of the two friction blocks, and polarization buffers
-        flat, stride = self._out.reshape(-1), self.p + 1
+        self._v_eps = np.full(self.n, float(v_eps))
+        self._u, self._d = np.zeros(self.n), np.zeros(self.n)  # (v +- v_r) / 2
+        self._views()
+
+    def _views(self) -> None:
+        """Views into ``_out`` (rigid-body block, diagonals of the two friction blocks) and
+        the tuple ``slotine_li`` reads on every call."""
+        robot, flat, stride = self.robot, self._out.reshape(-1), self.p + 1
+        self._rb = self._out[:, : self._n_rb]
         self._fv_diag = flat[self._n_rb :: stride][: self.n]
         self._fc_diag = flat[self._n_rb + self.n :: stride][: self.n]
-        self._v_eps = np.full(self.n, float(v_eps))
-        # what slotine_li reads on every call, in one attribute
         self._sl_workspace = (
             robot.model,
             robot._model_no_gravity,
             robot._zero_v,
             robot._half_v,
             self._data,
-            np.zeros(self.n),  # u = (v + v_r) / 2
-            np.zeros(self.n),  # d = (v - v_r) / 2
+            self._u,
+            self._d,
             self._rb,
             self.n <= _SCALAR_MAX_DOF,
         )
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickling and ``copy.deepcopy``: rebuild the views (a copy detaches them)."""
+        self.__dict__.update(state)
+        self._views()
 
     def classic(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         y = pin.computeJointTorqueRegressor(self.robot.model, self._data, q, v, a)

@@ -171,6 +171,14 @@ class SlotineLiController(LearningController):
     _Lambda_diag: FloatArray | None
     _K_D_diag: FloatArray | None
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickling and ``copy.deepcopy``: make ``e``, ``edot``, ``Lambda e`` and
+        ``Lambda edot`` views of their stacked buffers again (a copy detaches views)."""
+        self.__dict__.update(state)
+        n = self._nv
+        self.e, self.e_dot = self._ee[:n], self._ee[n:]
+        self._le, self._led = self._le2[:n], self._le2[n:]
+
     def _reference(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
     ) -> None:

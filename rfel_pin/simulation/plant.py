@@ -94,6 +94,12 @@ class Plant:
         self._small_q = np.zeros(n)
         self._small_v = np.zeros(n)
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickling and ``copy.deepcopy``: the RK4 workspace (views of its buffers) is
+        rebuilt at the next :meth:`advance`."""
+        self.__dict__.update(state)
+        self._rk4, self._rk4_key = None, None
+
     def friction(self, v: FloatArray) -> FloatArray:
         """``f(v) = F_v v + F_c tanh(v / v_eps)`` [N m]."""
         return self.friction_v * v + self.friction_c * smooth_sign(v, self.v_eps)
