@@ -5,7 +5,8 @@ Each draw ``i`` (seed ``i``) perturbs the case's base scenario:
 * payload: ``U(0, 2)`` kg at the end effector;
 * friction: ``F_v`` and ``F_c`` times ``U(0.5, 1.5)`` (one factor per draw) around the base;
 * disturbance amplitude: times ``U(0, 3)``;
-* initial state: at rest at ``q_d(0)`` plus ``U(-0.1, 0.1)`` rad on every joint;
+* initial state: at rest at ``q_d(0)`` plus ``U(-a, a)`` rad on every joint, ``a`` =
+  ``--max-offset`` (0.1 rad by default);
 * panda only: the base scenario's +-20 % per-body parameter errors, seeded by ``i``.
 
 Base scenarios: ``twolink`` is the paper's (``F_v = 2``, ``F_c = 1.5``, ``d = [2 sin 3t, cos 5t]``)
@@ -63,15 +64,15 @@ class Draw:
     offset: tuple[float, ...]  # [rad], added to q_d(0)
 
 
-def draw(seed: int, nv: int) -> Draw:
-    """The seeded conditions of draw ``seed``."""
+def draw(seed: int, nv: int, max_offset: float = 0.1) -> Draw:
+    """The seeded conditions of draw ``seed`` (the offsets scale with ``max_offset``)."""
     rng = np.random.default_rng(seed)
     return Draw(
         seed=seed,
         payload=float(rng.uniform(0.0, 2.0)),
         friction_factor=float(rng.uniform(0.5, 1.5)),
         disturbance_factor=float(rng.uniform(0.0, 3.0)),
-        offset=tuple(float(x) for x in rng.uniform(-0.1, 0.1, nv)),
+        offset=tuple(max_offset * float(x) for x in rng.uniform(-1.0, 1.0, nv)),
     )
 
 
@@ -105,10 +106,12 @@ def _setup(robot_name: str) -> tuple[Robot, CircleTrajectory]:
     return robot, CircleTrajectory(robot)
 
 
-def run_one(robot_name: str, seed: int, controller: str, duration: float) -> dict[str, Any]:
+def run_one(
+    robot_name: str, seed: int, controller: str, duration: float, max_offset: float = 0.1
+) -> dict[str, Any]:
     """One simulation of one draw with one controller; a plain dict for the JSON file."""
     robot, trajectory = _setup(robot_name)
-    d = draw(seed, robot.nv)
+    d = draw(seed, robot.nv, max_offset)
     scenario = scenario_of(robot_name, d, duration)
     ctrl = make_controller(controller, robot, dt=scenario.dt)
     q0 = robot.integrate(trajectory.q_start, np.array(d.offset))
@@ -189,6 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--duration", type=float, default=6.0, help="simulated time [s]")
     parser.add_argument("--threshold", type=float, default=10.0, help="failure above [mm]")
+    parser.add_argument(
+        "--max-offset", type=float, default=0.1, help="largest initial offset per joint [rad]"
+    )
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="write every run and the summary to this file")
@@ -196,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
 
     controllers = [c for c in args.controllers.split(",") if c]
     seeds = range(args.first_seed, args.first_seed + args.draws)
-    tasks = [(args.robot, s, c, args.duration) for s in seeds for c in controllers]
+    tasks = [(args.robot, s, c, args.duration, args.max_offset) for s in seeds for c in controllers]
     print(
         f"{args.robot}: {args.draws} draws x {len(controllers)} controllers = {len(tasks)} runs "
         f"of {args.duration:g} s on {args.jobs} processes; base {base_scenario(args.robot)}",

@@ -96,7 +96,7 @@ class Robot:
         self.collision_model = collision_model
         self.name = name
         self.source = source
-        if not model.existFrame(ee_frame):
+        if not isinstance(ee_frame, str) or not model.existFrame(ee_frame):
             raise FrameNotFound(ee_frame, [f.name for f in model.frames])
         self.ee_frame = ee_frame
         self.ee_frame_id = _frame_index(model, ee_frame)

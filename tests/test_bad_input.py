@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rfel_pin import load_robot
+from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import FEL, PD, RobustFEL, make_controller
 from rfel_pin.exceptions import (
     FloatingBaseError,
@@ -147,6 +147,8 @@ CASES = [
          ("payload mass", "non-negative")),
     Case("robot-unknown-frame", lambda c: c.arm.frame_id("hand"), FrameNotFound,
          ("'hand'", "tip")),
+    Case("robot-ee-frame-not-str", lambda c: Robot(c.arm.model, ee_frame=3), FrameNotFound,  # type: ignore[arg-type]
+         ("3", "tip")),
     # ---------------------------------------------------------------- controller gains
     Case("ctrl-dt-zero", lambda c: PD(c.arm, dt=0.0), InvalidInput, ("dt", "positive")),
     Case("ctrl-dt-negative", lambda c: RobustFEL(c.arm, dt=-1e-3), InvalidInput,
@@ -179,6 +181,8 @@ CASES = [
          ("Phi0", "positive")),
     Case("gain-sigma-negative", lambda c: RobustFEL(c.arm, dt=1e-3, sigma=-0.01), InvalidGain,
          ("sigma", "non-negative")),
+    Case("gain-sigma_theta-negative", lambda c: RobustFEL(c.arm, dt=1e-3, sigma_theta=-1.0),
+         InvalidGain, ("sigma_theta", "non-negative")),
     Case("gain-a0-negative", lambda c: RobustFEL(c.arm, dt=1e-3, a0=[-1.0, 0.0, 0.0]),
          InvalidInput, ("a0", ">= 0")),
     Case("gain-K_p-nan", lambda c: PD(c.arm, dt=1e-3, K_p=math.nan), InvalidGain,

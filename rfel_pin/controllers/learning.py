@@ -148,7 +148,7 @@ class SlotineLiController(LearningController):
     ) -> None:
         super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
         sc, n = self.scales, robot.nv
-        self.sigma_theta = check.positive("sigma_theta", sigma_theta, allow_zero=True)
+        self.sigma_theta = check.positive_gain("sigma_theta", sigma_theta, allow_zero=True)
         self.Lambda = check.gain_matrix("Lambda", sc.lam if Lambda is None else Lambda, n)
         self.K_D = check.gain_matrix("K_D", sc.kappa * sc.m if K_D is None else K_D, n)
         self.Gamma = self._gamma_matrix(
