@@ -107,13 +107,20 @@ def _setup(robot_name: str) -> tuple[Robot, CircleTrajectory]:
 
 
 def run_one(
-    robot_name: str, seed: int, controller: str, duration: float, max_offset: float = 0.1
+    robot_name: str,
+    seed: int,
+    controller: str,
+    duration: float,
+    max_offset: float = 0.1,
+    saturation_relax: float | None = None,
 ) -> dict[str, Any]:
     """One simulation of one draw with one controller; a plain dict for the JSON file."""
     robot, trajectory = _setup(robot_name)
     d = draw(seed, robot.nv, max_offset)
     scenario = scenario_of(robot_name, d, duration)
     ctrl = make_controller(controller, robot, dt=scenario.dt)
+    if saturation_relax is not None:
+        ctrl.saturation_relax = saturation_relax
     q0 = robot.integrate(trajectory.q_start, np.array(d.offset))
     wall = time.perf_counter()
     result = simulate(
@@ -196,13 +203,23 @@ def main(argv: list[str] | None = None) -> int:
         "--max-offset", type=float, default=0.1, help="largest initial offset per joint [rad]"
     )
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
+    parser.add_argument(
+        "--saturation-relax",
+        type=float,
+        default=None,
+        help="Controller.saturation_relax [1/s] (default: the library's; 0: pure freeze)",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="write every run and the summary to this file")
     args = parser.parse_args(argv)
 
     controllers = [c for c in args.controllers.split(",") if c]
     seeds = range(args.first_seed, args.first_seed + args.draws)
-    tasks = [(args.robot, s, c, args.duration, args.max_offset) for s in seeds for c in controllers]
+    tasks = [
+        (args.robot, s, c, args.duration, args.max_offset, args.saturation_relax)
+        for s in seeds
+        for c in controllers
+    ]
     print(
         f"{args.robot}: {args.draws} draws x {len(controllers)} controllers = {len(tasks)} runs "
         f"of {args.duration:g} s on {args.jobs} processes; base {base_scenario(args.robot)}",

@@ -6,7 +6,7 @@ both joints (opposite signs), so the first fraction of a second saturates.  Poli
 on the step after a clipped torque:
 
 * ``freeze + relax`` (the library's): the laws are not integrated, and ``theta_hat`` and
-  ``a_hat`` relax towards ``theta0`` and ``a0`` at ``saturation_relax`` = 20 /s;
+  ``a_hat`` relax towards ``theta0`` and ``a0`` at ``saturation_relax`` = 100 /s;
 * ``freeze``: the same with ``saturation_relax = 0``: the estimates keep their values;
 * ``learn``: the laws run on as if nothing was clipped (no anti-wind-up);
 * ``leak <r>``: the laws run on and both estimates also decay at rate ``r`` [1/s] towards
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     robot = load_robot("twolink")
     circle = CircleTrajectory.paper(robot)
     policies: list[tuple[str, type[RobustFEL]]] = [
-        ("freeze + relax 20/s (library)", RobustFEL),
+        ("freeze + relax 100/s (library)", RobustFEL),
         ("freeze", FreezeOnly),
         ("learn", Learn),
     ]

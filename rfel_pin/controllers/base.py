@@ -117,7 +117,7 @@ class Controller(ABC):
     #: Rate [1/s] at which learning controllers relax ``theta_hat`` and ``a_hat`` back to
     #: ``theta0`` and ``a0`` while the actuators saturate (see :meth:`report_saturation`);
     #: set it on an instance, 0 for a pure freeze.
-    saturation_relax: float = 20.0
+    saturation_relax: float = 100.0
 
     def __init__(self, robot: Robot, *, dt: float) -> None:
         if not isinstance(robot, Robot):
@@ -261,20 +261,22 @@ class Controller(ABC):
         (``benchmarks/saturation.py``), learning through stays saturated for the whole 6 s
         with ``||theta_hat||`` above 1000 and errors of 0.13 m; a leak of 1 or 10 /s on top
         of the learning does not help; freezing (with or without the relaxation below)
-        leaves saturation after 0.54-0.58 s, keeps ``||theta_hat|| <= 2.9`` (``theta0``:
+        leaves saturation after 0.54-0.59 s, keeps ``||theta_hat|| <= 2.93`` (``theta0``:
         2.83) and tracks to 0.25 mm.
 
         **Why relax rather than only freeze.**  A fast transient can teach the weights a
         wrong, non-physical model (an inertia estimate that is not positive definite) in a
         few milliseconds, before the torque reaches its limits; that model can itself be
         what holds the actuators at their limits, and a pure freeze then keeps it, and the
-        saturation, for good.  This happened in 5 of 200 Monte-Carlo draws on the two-link
-        arm (errors of 7 mm to 2.1 m; ``benchmarks/monte_carlo.py``, docs/robustness.md).
-        Relaxing towards the URDF prior undoes such a model in a few ``1 / r`` while never
-        integrating the actuator-dominated error; with the default ``r = 20 /s`` those 5
-        draws track to 0.4 mm and the saturation benchmark is unchanged.  The price is that a
-        saturation lasting much longer than ``1 / r`` forgets what was learned (back to
-        ``theta0``).  Set ``saturation_relax = 0`` for a pure freeze.
+        saturation, for good.  With a pure freeze this happened in 5 of 200 Monte-Carlo
+        draws on the two-link arm (errors of 7 mm to 2.1 m) and in 27 of 50 on the Panda
+        (``benchmarks/monte_carlo.py``, docs/robustness.md).  Relaxing towards the URDF prior
+        undoes such a model in a few ``1 / r`` while never integrating the
+        actuator-dominated error: at ``r`` = 5, 20, 50 and 100 /s the Panda failures drop to
+        11, 4, 2 and 0 of 50, the two-link ones to 0 of 200 (largest error 0.46 mm), and the
+        saturation benchmark above is unchanged; hence the default ``r = 100 /s``.  The
+        price is that a saturation lasting much longer than ``1 / r`` forgets what was
+        learned (back to ``theta0``).  Set ``saturation_relax = 0`` for a pure freeze.
         """
         self.saturated = bool(saturated)
         if self.saturated and self.saturation_relax:

@@ -45,7 +45,7 @@ class RobustFEL(SlotineLiController):
     does not hold while the input is clipped, and the error then reflects the actuator, not
     the model, so integrating it winds both estimates up (``rho_hat`` grows, the command
     saturates harder).  Instead both estimates relax towards ``theta0`` and ``a0`` at
-    ``saturation_relax`` (20 /s by default), which undoes a wrong model that is itself
+    ``saturation_relax`` (100 /s by default), which undoes a wrong model that is itself
     holding the actuators at their limits; see ``report_saturation`` for the measurements
     behind this choice.
 
