@@ -27,7 +27,7 @@ import numpy as np
 
 from rfel_pin import load_robot
 from rfel_pin.controllers import RobustFEL
-from rfel_pin.simulation import Plant, paper_disturbance, simulate
+from rfel_pin.simulation import Plant, paper_disturbance, paper_scenario, simulate
 from rfel_pin.trajectories import CircleTrajectory
 
 
@@ -105,7 +105,43 @@ def main(argv: list[str] | None = None) -> int:
             f"({np.linalg.norm(ctrl.theta0):.3g}) | {res.rho_hat.max():.4g} | "
             f"{1e3 * res.metrics()['rms_cart_last']:.3g} |"
         )
+    steady_limits(robot, circle, 6.0, 10.0)
     return 0
+
+
+def steady_limits(robot: Any, circle: CircleTrajectory, reference: float, duration: float) -> None:
+    """The cost of relaxing: limits just below what the circle needs.
+
+    The limits are 97 % of each joint's largest torque over the last period of an unlimited
+    run of ``reference`` seconds; the limited runs start on the circle and last ``duration``.
+    """
+    scenario = paper_scenario()
+    free = simulate(robot, RobustFEL(robot, dt=1e-3), circle, reference, scenario=scenario)
+    limit = 0.97 * np.abs(free.tau[free.window(2.0)]).max(axis=0)
+    print(
+        f"\nlimits at 97 % of the peak torques over {reference - 2:g}-{reference:g} s of an "
+        f"unlimited run ({limit[0]:.3g}, {limit[1]:.3g}) N m, starting on the circle, "
+        f"{duration:g} s\n"
+    )
+    print("| saturation_relax [1/s] | saturated steps (all / last period) | last-period RMS [mm] |")
+    print("|---|---|---|")
+    for relax in (0.0, 20.0, 100.0):
+        plant = Plant(
+            robot,
+            friction_v=2.0,
+            friction_c=1.5,
+            disturbance=paper_disturbance(),
+            torque_limit=limit,
+        )
+        ctrl = RobustFEL(robot, dt=1e-3)
+        ctrl.saturation_relax = relax
+        res = simulate(robot, ctrl, circle, duration, plant=plant)
+        sat = (np.abs(res.tau) >= limit - 1e-9).any(axis=1)
+        last = sat[res.window(2.0)]
+        print(
+            f"| {relax:g} | {100 * sat.mean():.1f} % / {100 * last.mean():.1f} % | "
+            f"{1e3 * res.metrics()['rms_cart_last']:.3g} |"
+        )
 
 
 if __name__ == "__main__":

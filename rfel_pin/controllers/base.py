@@ -273,10 +273,12 @@ class Controller(ABC):
         (``benchmarks/monte_carlo.py``, docs/robustness.md).  Relaxing towards the URDF prior
         undoes such a model in a few ``1 / r`` while never integrating the
         actuator-dominated error: at ``r`` = 5, 20, 50 and 100 /s the Panda failures drop to
-        11, 4, 2 and 0 of 50, the two-link ones to 0 of 200 (largest error 0.46 mm), and the
-        saturation benchmark above is unchanged; hence the default ``r = 100 /s``.  The
-        price is that a saturation lasting much longer than ``1 / r`` forgets what was
-        learned (back to ``theta0``).  Set ``saturation_relax = 0`` for a pure freeze.
+        11, 4, 2 and 0 of 50, the two-link ones to 0 of 200 (largest error 0.70 mm at 5 /s,
+        0.46 mm from 20 /s on), and the saturation benchmark above is unchanged; hence the
+        default ``r = 100 /s``.  The price is that a saturation lasting much longer than
+        ``1 / r`` forgets what was learned (back to ``theta0``): with limits at 97 % of the
+        torques the circle needs, the two-link arm ends at 0.48 mm instead of 0.18 mm.  Set
+        ``saturation_relax = 0`` for a pure freeze.
         """
         self.saturated = bool(saturated)
         if self.saturated and self.saturation_relax:
