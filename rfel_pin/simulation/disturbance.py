@@ -60,9 +60,13 @@ class Step:
 class Noise:
     """Seeded Gaussian noise, held constant over intervals of ``hold`` seconds [N m].
 
-    ``d(t)`` is a deterministic function of ``t`` and ``seed`` (values are drawn in order,
-    interval by interval), so RK4 stages and reruns see the same noise.
+    ``d(t)`` is a deterministic function of ``t`` and ``seed`` alone: the value of interval
+    ``k`` is entry ``k mod 4096`` of block ``k // 4096``, drawn from its own generator
+    (``SeedSequence(seed, spawn_key=(block,))``).  RK4 stages, reruns and calls in any order
+    see the same noise, and memory stays at one block however long the run.
     """
+
+    BLOCK = 4096
 
     def __init__(self, std: Any, n: int, *, seed: int = 0, hold: float = 1e-3) -> None:
         self.std = check.vector("std", _broadcast("std", std, n), n).copy()
@@ -70,15 +74,17 @@ class Noise:
             raise check.InvalidInput(f"std must be >= 0 on every joint; got {self.std.tolist()}")
         self.n, self.seed = n, int(seed)
         self.hold = check.positive("hold", hold)
-        self._rng = np.random.default_rng(self.seed)
-        self._values = np.zeros((0, n))
+        self._block = -1
+        self._values = np.zeros((self.BLOCK, n))
 
     def __call__(self, t: float) -> FloatArray:
-        k = int(math.floor(t / self.hold + 1e-9))
-        if k >= self._values.shape[0]:
-            more = max(4096, k + 1 - self._values.shape[0])
-            self._values = np.vstack([self._values, self._rng.standard_normal((more, self.n))])
-        return self.std * self._values[max(k, 0)]
+        k = max(int(math.floor(t / self.hold + 1e-9)), 0)
+        block, row = divmod(k, self.BLOCK)
+        if block != self._block:
+            rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(block,)))
+            self._values = rng.standard_normal((self.BLOCK, self.n))
+            self._block = block
+        return self.std * self._values[row]
 
     def __repr__(self) -> str:
         return f"Noise(std={self.std.tolist()}, seed={self.seed})"
