@@ -78,6 +78,37 @@ def apply_gain(matrix: FloatArray, diag: FloatArray | None, x: FloatArray, out: 
         np.multiply(diag, x, out)
 
 
+class PDTerm:
+    """The feedback ``K_p e + K_v edot`` shared by :class:`PD`, :class:`ComputedTorque` (at the
+    acceleration level) and classic :class:`FEL` (its ``tau_PD``, eq. 4).
+
+    A mixin for :class:`Controller` subclasses: :meth:`_init_pd` validates and stores the two
+    gains, :meth:`_pd_into` evaluates the term from the step's ``e`` and ``edot``.
+    """
+
+    K_p = GainMatrix()
+    K_v = GainMatrix()
+    _K_p: FloatArray
+    _K_v: FloatArray
+    _K_p_diag: FloatArray | None
+    _K_v_diag: FloatArray | None
+    e: FloatArray
+    e_dot: FloatArray
+
+    def _init_pd(self, K_p: Any, K_v: Any, default_kp: Any, default_kv: Any, n: int) -> None:
+        self.K_p = check.gain_matrix("K_p", default_kp if K_p is None else K_p, n)
+        self.K_v = check.gain_matrix("K_v", default_kv if K_v is None else K_v, n)
+        self._pd_tmp = np.zeros(n)
+
+    def _pd_into(self, out: FloatArray) -> FloatArray:
+        """``out = K_p e + K_v edot`` (no temporaries)."""
+        tmp = self._pd_tmp
+        apply_gain(self._K_p, self._K_p_diag, self.e, out)
+        apply_gain(self._K_v, self._K_v_diag, self.e_dot, tmp)
+        np.add(out, tmp, out)
+        return out
+
+
 class ControllerSignals(NamedTuple):
     """A copy of the signals of the last step (zeros where a controller has no such part)."""
 

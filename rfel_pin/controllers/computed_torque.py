@@ -10,11 +10,11 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import Robot
-from .base import Controller, GainMatrix, apply_gain
+from .base import Controller, PDTerm
 from .defaults import robot_scales
 
 
-class ComputedTorque(Controller):
+class ComputedTorque(PDTerm, Controller):
     """``tau = M(q) (a_d + K_v edot + K_p e) + C(q, v) v + g(q)`` with the nominal model.
 
     This is what a Drake or Robotics Toolbox user writes first: exact feedback linearisation
@@ -44,8 +44,7 @@ class ComputedTorque(Controller):
         super().__init__(robot, dt=dt)
         sc = robot_scales(robot, self.dt)
         n = robot.nv
-        self.K_p = check.gain_matrix("K_p", (sc.kappa / 2) ** 2 if K_p is None else K_p, n)
-        self.K_v = check.gain_matrix("K_v", sc.kappa if K_v is None else K_v, n)
+        self._init_pd(K_p, K_v, (sc.kappa / 2) ** 2, sc.kappa, n)
         if model_robot is not None and (
             not isinstance(model_robot, Robot)
             or (model_robot.nq, model_robot.nv) != (robot.nq, robot.nv)
@@ -57,14 +56,6 @@ class ComputedTorque(Controller):
         self._nominal = (model_robot or robot).model
         self._ndata = self._nominal.createData()
         self._a = np.zeros(n)
-        self._tmp = np.zeros(n)
-
-    K_p = GainMatrix()
-    K_v = GainMatrix()
-    _K_p: FloatArray
-    _K_v: FloatArray
-    _K_p_diag: FloatArray | None
-    _K_v_diag: FloatArray | None
 
     def _compute(
         self,
@@ -76,10 +67,7 @@ class ComputedTorque(Controller):
         a_d: FloatArray,
     ) -> FloatArray:
         self._errors(q, v, q_d, v_d)
-        a, tmp = self._a, self._tmp
-        apply_gain(self._K_p, self._K_p_diag, self.e, a)
-        apply_gain(self._K_v, self._K_v_diag, self.e_dot, tmp)
-        np.add(a, tmp, a)
+        a = self._pd_into(self._a)
         np.add(a, a_d, a)
         self.tau[:] = pin.rnea(self._nominal, self._ndata, q, v, a)
         self.tau_nn[:] = pin.rnea(self._nominal, self._ndata, q, v, a_d)

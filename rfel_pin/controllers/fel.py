@@ -6,16 +6,15 @@ from typing import Any
 
 import numpy as np
 
-from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import InvalidInput
 from ..robot import Robot
-from .base import GainMatrix, apply_gain
+from .base import PDTerm
 from .learning import LearningController
 
 
-class FEL(LearningController):
+class FEL(PDTerm, LearningController):
     """``tau = tau_PD + tau_nn``, ``tau_PD = K_p e + K_v edot``, ``tau_nn = Y theta_hat``,
     and the learning rule ``theta_hat_dot = eta Y^T tau_PD`` (6), i.e. ``Wdot^T = eta phi
     tau_PD^T`` for the paper's ``W phi`` form.
@@ -50,21 +49,12 @@ class FEL(LearningController):
     ) -> None:
         super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
         sc, n = self.scales, robot.nv
-        self.K_p = check.gain_matrix("K_p", (sc.kappa / 2) ** 2 * sc.m if K_p is None else K_p, n)
-        self.K_v = check.gain_matrix("K_v", sc.kappa * sc.m if K_v is None else K_v, n)
+        self._init_pd(K_p, K_v, (sc.kappa / 2) ** 2 * sc.m, sc.kappa * sc.m, n)
         if phi_on not in ("desired", "measured"):
             raise InvalidInput(f"phi_on must be 'desired' or 'measured'; got {phi_on!r}")
         self.phi_on = phi_on
         default = self._default_gamma() / float(np.diag(self.K_v).max()) if eta is None else None
         self.eta = self._gamma_matrix("eta", eta, default if default is not None else 0.0)
-        self._tmp = np.zeros(n)
-
-    K_p = GainMatrix()
-    K_v = GainMatrix()
-    _K_p: FloatArray
-    _K_v: FloatArray
-    _K_p_diag: FloatArray | None
-    _K_v_diag: FloatArray | None
 
     def _compute(
         self,
@@ -76,10 +66,7 @@ class FEL(LearningController):
         a_d: FloatArray,
     ) -> FloatArray:
         self._errors(q, v, q_d, v_d)
-        tau_pd, tmp = self.tau_pd, self._tmp
-        apply_gain(self._K_p, self._K_p_diag, self.e, tau_pd)
-        apply_gain(self._K_v, self._K_v_diag, self.e_dot, tmp)
-        np.add(tau_pd, tmp, tau_pd)
+        tau_pd = self._pd_into(self.tau_pd)
         if self.phi_on == "desired":
             y = self.basis.classic(q_d, v_d, a_d)
         else:
