@@ -57,7 +57,10 @@ class PinocchioBasis(Basis):
         self.n = robot.nv
         self.friction = friction
         self.v_eps = v_eps
-        self._data = robot.model.createData()  # own workspace: never clobbers robot.data
+        # own workspaces (never clobbering robot.data), one per regressor call of slotine_li:
+        # each call leaves its regressor in its data, where both are read (see _views)
+        self._data = robot.model.createData()
+        self._data0 = robot._model_no_gravity.createData()
         self._n_rb = 10 * robot.n_bodies
         self.names = tuple(robot.parameter_names(friction=friction))
         self.groups = {}
@@ -67,29 +70,53 @@ class PinocchioBasis(Basis):
             n = self.n
             self.groups["viscous"] = tuple(range(self._n_rb, self._n_rb + n))
             self.groups["coulomb"] = tuple(range(self._n_rb + n, self._n_rb + 2 * n))
-        self._out = np.zeros((self.n, self.p))
+        # column-major, like Pinocchio's own regressor: the rigid-body block is contiguous
+        self._out = np.zeros((self.n, self.p), order="F")
         self._diag = np.arange(self.n)
         self._v_eps = np.full(self.n, float(v_eps))
         self._u, self._d = np.zeros(self.n), np.zeros(self.n)  # (v +- v_r) / 2
         self._views()
 
     def _views(self) -> None:
-        """Views into ``_out`` (rigid-body block, diagonals of the two friction blocks) and
-        the tuple ``slotine_li`` reads on every call."""
-        robot, flat, stride = self.robot, self._out.reshape(-1), self.p + 1
-        self._rb = self._out[:, : self._n_rb]
-        self._fv_diag = flat[self._n_rb :: stride][: self.n]
-        self._fc_diag = flat[self._n_rb + self.n :: stride][: self.n]
+        """Views into ``_out`` (rigid-body block, diagonals of the two friction blocks), into
+        the regressors the two Pinocchio data hold, and the tuple ``slotine_li`` reads.
+
+        ``data.jointTorqueRegressor`` is a view of the matrix inside the Pinocchio data, where
+        each ``computeJointTorqueRegressor`` call leaves its result (column-major).  Reading
+        the two results there and subtracting them into the column-major ``_out`` costs one
+        contiguous operation; the arrays the calls return are copies we do not need.  The
+        views do not keep the data alive: this basis does (and rebuilds them after a copy).
+        """
+        robot, n, n_rb = self.robot, self.n, self._n_rb
+        flat = self._out.T.reshape(-1)  # a view: _out is column-major
+        self._rb = self._out[:, :n_rb]
+        self._fv_diag = flat[n * n_rb :: n + 1][:n]
+        self._fc_diag = flat[n * (n_rb + n) :: n + 1][:n]
         self._sl_workspace = (
             robot.model,
             robot._model_no_gravity,
             robot._zero_v,
             robot._half_v,
             self._data,
+            self._data0,
+            self._data.jointTorqueRegressor,
+            self._data0.jointTorqueRegressor,
             self._u,
             self._d,
             self._rb,
             self.n <= _SCALAR_MAX_DOF,
+        )
+        self._polarized_workspace = (
+            robot.model,
+            robot._model_no_gravity,
+            robot._zero_v,
+            self._data,
+            self._data0,
+            self._data.jointTorqueRegressor,
+            self._data0.jointTorqueRegressor,
+            self._rb,
+            self._fv_diag,
+            self._fc_diag,
         )
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -108,22 +135,45 @@ class PinocchioBasis(Basis):
     def slotine_li(
         self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> FloatArray:
-        # Robot._slotine_li_into inlined (the call costs more than the arithmetic around it);
-        # without friction ``rb`` is the whole of ``_out``, with it a column block of it
-        model, model0, zero, half, data, u, d, rb, small = self._sl_workspace
+        # Robot._slotine_li_into inlined (the call costs more than the arithmetic around it)
+        model, model0, zero, half, data, data0, y, y0, u, d, rb, small = self._sl_workspace
         if small:
             _polarize_floats(v, v_r, u, d)
         else:
             np.add(v, v_r, u)
             np.multiply(u, half, u)
             np.subtract(u, v_r, d)
-        y = _regressor(model, data, q, u, a_r)  # a fresh array: ours to modify
-        if self.friction:  # rb is strided: a copy into it costs less than a ufunc writing it
-            np.subtract(y, _regressor(model0, data, q, d, zero), y)
-            np.copyto(rb, y)
+        _regressor(model, data, q, u, a_r)  # into y (see _views)
+        _regressor(model0, data0, q, d, zero)  # into y0
+        np.subtract(y, y0, rb)
+        if self.friction:
             self._fill_friction(v_r if self._at_reference else v)
-        else:
-            np.subtract(y, _regressor(model0, data, q, d, zero), rb)
+        return self._out
+
+    def slotine_li_polarized(
+        self,
+        q: FloatArray,
+        u: FloatArray,
+        d: FloatArray,
+        a_r: FloatArray,
+        w: FloatArray,
+        w_scaled: FloatArray,
+    ) -> FloatArray:
+        """:meth:`slotine_li` from its polarized velocities, for a caller that has them.
+
+        ``u = (v + v_r) / 2``, ``d = (v - v_r) / 2``; ``w`` is the friction velocity (``v_r``
+        or ``v``, see :attr:`friction_velocity`) and ``w_scaled = w / v_eps``.  The
+        Slotine–Li controllers get all of these from one matrix product of their stacked
+        inputs (:class:`~rfel_pin.controllers.learning.SlotineLiController`), which is why
+        this entry point exists: it is the two regressor calls and nothing else.  Unchecked.
+        """
+        model, model0, zero, data, data0, y, y0, rb, fv, fc = self._polarized_workspace
+        _regressor(model, data, q, u, a_r)
+        _regressor(model0, data0, q, d, zero)
+        np.subtract(y, y0, rb)
+        if self.friction:
+            fv[:] = w
+            np.tanh(w_scaled, fc)
         return self._out
 
     def _fill_friction(self, v: FloatArray) -> None:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import FloatArray
-from .base import apply_gain
 from .learning import SlotineLiController
 
 
@@ -23,18 +22,8 @@ class AdaptiveFEL(SlotineLiController):
 
     name = "adaptive_fel"
 
-    def _compute(
-        self,
-        t: float,
-        q: FloatArray,
-        v: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
-        a_d: FloatArray,
-    ) -> FloatArray:
-        self._reference(q, v, q_d, v_d, a_d)
-        y = self.basis.slotine_li(q, v, self.v_r, self.a_r)
-        apply_gain(self._K_D, self._K_D_diag, self.s, self.tau_pd)
+    def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
+        y = self._regress(q)  # fills e, s, v_r, a_r, tau_pd = K_D s
         np.dot(y, self.theta_hat, self.tau_nn)
         np.add(self.tau_pd, self.tau_nn, self.tau)
         if not self.saturated:

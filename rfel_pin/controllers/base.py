@@ -62,6 +62,28 @@ class GainMatrix:
                 diag = d
         obj.__dict__[self.attr] = m
         obj.__dict__[f"{self.attr}_diag"] = diag
+        obj.__dict__["_plan"] = None  # a controller's precomputed step (see Setting)
+
+
+class Setting:
+    """A plain controller setting (``dt``, ``Gamma``, ...) that a precomputed step depends on.
+
+    Reads and writes go to ``_<name>``; every write also drops the controller's ``_plan``
+    (the matrices its per-step code folds the gains into, rebuilt at the next step), so
+    changing a gain between steps takes effect, as it would with the gains read every step.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.attr = f"_{name}"
+
+    def __get__(self, obj: Any, objtype: Any = None) -> Any:
+        if obj is None:
+            return self
+        return obj.__dict__[self.attr]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        obj.__dict__[self.attr] = value
+        obj.__dict__["_plan"] = None
 
 
 def _stacked_square_sum(stack: FloatArray, *arrays: FloatArray) -> float:
@@ -145,6 +167,9 @@ class Controller(ABC):
     #: Short name used by the CLI and in tables.
     name: str = "controller"
 
+    dt = Setting()
+    _dt: float
+
     #: Rate [1/s] at which learning controllers relax ``theta_hat`` and ``a_hat`` back to
     #: ``theta0`` and ``a0`` while the actuators saturate (see :meth:`report_saturation`);
     #: set it on an instance, 0 for a pure freeze.
@@ -162,6 +187,7 @@ class Controller(ABC):
         self._q_shape, self._v_shape = (robot.nq,), (nv,)
         # above ~8 joints, one concatenate and one dot beat five Python sums (step's check)
         self._check_stack = np.zeros(2 * robot.nq + 3 * nv) if nv > 8 else None
+        self._loaded: tuple[FloatArray, ...] = ()  # the inputs of the step in progress
         self.tau = np.zeros(nv)
         self.tau_pd = np.zeros(nv)
         self.tau_nn = np.zeros(nv)
@@ -208,37 +234,31 @@ class Controller(ABC):
                 learning update is caught at the next call.  Call :meth:`reset` before
                 using the controller again.
         """
-        # Fast path: float64 ndarrays of the right shapes whose sum (or, for many joints,
-        # sum of squares) is finite: a NaN or an infinity anywhere makes it non-finite.
-        # Anything else, or a mere overflow, goes through the precise checks, which name the
-        # culprit or convert (lists, other dtypes).
-        q_shape, v_shape, stack = self._q_shape, self._v_shape, self._check_stack
+        # Fast path: float64 ndarrays of the right shapes whose sum (or sum of squares) is
+        # finite, computed while loading them (_load): a NaN or an infinity anywhere makes it
+        # non-finite.  Anything else, or a mere overflow, goes through the precise checks,
+        # which name the culprit or convert (lists, other dtypes), and is loaded again.
+        q_shape, v_shape = self._q_shape, self._v_shape
         if not (
             type(q) is type(v) is type(q_d) is type(v_d) is type(a_d) is _ndarray
             and q.dtype is v.dtype is q_d.dtype is v_d.dtype is a_d.dtype is _F64
             and q.shape == q_d.shape == q_shape
             and v.shape == v_d.shape == a_d.shape == v_shape
-            and math.isfinite(
-                sum(q.tolist())
-                + sum(v.tolist())
-                + sum(q_d.tolist())
-                + sum(v_d.tolist())
-                + sum(a_d.tolist())
-                if stack is None
-                else _stacked_square_sum(stack, q, v, q_d, v_d, a_d)
-            )
+            and math.isfinite(self._load(q, v, q_d, v_d, a_d))
         ):
             nq, nv = self._nq, self._nv
             q, v = check.vector("q", q, nq), check.vector("v", v, nv)
             q_d, v_d = check.vector("q_d", q_d, nq), check.vector("v_d", v_d, nv)
             a_d = check.vector("a_d", a_d, nv)
-        try:
-            t = float(t)
-        except (TypeError, ValueError) as exc:
-            raise check.InvalidInput(f"t must be a number of seconds; got {t!r}") from exc
-        if not math.isfinite(t):
-            raise check.NonFiniteInput(f"t must be finite; got {t}")
-        tau = self._compute(t, q, v, q_d, v_d, a_d)
+            self._load(q, v, q_d, v_d, a_d)
+        if type(t) is not float or t - t != 0.0:  # (t - t is nan for an infinite or nan t)
+            try:
+                t = float(t)
+            except (TypeError, ValueError) as exc:
+                raise check.InvalidInput(f"t must be a number of seconds; got {t!r}") from exc
+            if not math.isfinite(t):
+                raise check.NonFiniteInput(f"t must be finite; got {t}")
+        tau = self._compute_loaded(t, q)
         if not math.isfinite(tau.dot(tau)):  # NaN, infinity or overflow anywhere in tau
             raise self._divergence(t, tau)
         return tau.copy()
@@ -374,6 +394,31 @@ class Controller(ABC):
         a_d: FloatArray,
     ) -> FloatArray:
         """Unchecked step: returns ``self.tau`` (a buffer reused by the next call)."""
+
+    def _load(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
+    ) -> float:
+        """Take a step's inputs for :meth:`_compute_loaded`; returns a number that is finite
+        when all of them are (their sum, or for many joints their sum of squares).
+
+        Subclasses that stack the inputs into a buffer of their own override this (and
+        :meth:`_compute_loaded`) so that :meth:`step` checks and stacks in one pass.
+        """
+        self._loaded = (q, v, q_d, v_d, a_d)
+        stack = self._check_stack
+        if stack is None:
+            return (
+                sum(q.tolist())
+                + sum(v.tolist())
+                + sum(q_d.tolist())
+                + sum(v_d.tolist())
+                + sum(a_d.tolist())
+            )
+        return _stacked_square_sum(stack, q, v, q_d, v_d, a_d)
+
+    def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
+        """:meth:`_compute` on the inputs of the last :meth:`_load` (``q`` is the loaded one)."""
+        return self._compute(t, *self._loaded)
 
     def _errors(self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray) -> None:
         """Fill ``self.e = q_d (-) q`` and ``self.e_dot = v_d - v``."""

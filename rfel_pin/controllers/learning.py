@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validation as check
 from .._validation import FloatArray
-from ..bases import Basis, make_basis
+from ..bases import Basis, PinocchioBasis, make_basis
 from ..exceptions import InvalidGain, InvalidInput
 from ..robot import Robot
-from .base import Controller, GainMatrix
+from .base import Controller, GainMatrix, Setting
 from .defaults import RobotScales, default_adaptation_gain, robot_scales
 
 
@@ -132,7 +133,52 @@ class SlotineLiController(LearningController):
             weights along directions the trajectory does not excite under persistent
             disturbance.  With ``theta0`` equal to the true parameters it only adds
             ``-sigma_theta ||theta_tilde||^2`` to ``Vdot``.
+
+    **How a step is computed.**  Every vector signal of a step before the regressor is a
+    linear map of the stacked inputs ``x = [q; v; q_d; v_d; a_d]`` (for joints with
+    ``nq != nv``, ``[0; v; q_d (-) q; v_d; a_d]``): ``e``, ``edot``, ``s``, ``v_r``, ``a_r``, the
+    polarized velocities ``(v +- v_r) / 2`` of the regressor, the friction argument
+    ``w / v_eps``, ``dt Gamma s``, ``K_D s`` (and ``P s`` for the robust term).  The controller
+    folds its gains into one matrix ``A`` (the *plan*, rebuilt whenever a gain changes) and
+    gets them all from one product ``A x``, written into one buffer of which ``e``, ``s``,
+    ``tau_pd`` ... are views.  On a small arm a numpy call costs more than the arithmetic it
+    does, so one product instead of a dozen vector operations is most of a step's glue.
     """
+
+    #: The signals of the stacked buffer, in order; ``A x`` fills the first ``_FILLED``.
+    _BLOCKS: tuple[str, ...] = (
+        "e",
+        "e_dot",
+        "s",
+        "v_r",
+        "a_r",
+        "u",
+        "d",
+        "w_eps",
+        "sg",
+        "tau_pd",
+        "tau_nn",
+        "tau_r",
+    )
+    _FILLED = len(_BLOCKS) - 2
+
+    Gamma = Setting()
+    sigma_theta = Setting()
+    Lambda = GainMatrix()
+    K_D = GainMatrix()
+    _Gamma: FloatArray | float
+    _sigma_theta: float
+    _Lambda: FloatArray
+    _K_D: FloatArray
+    _Lambda_diag: FloatArray | None
+    _K_D_diag: FloatArray | None
+    # views of the stacked buffer (see _views)
+    v_r: FloatArray
+    a_r: FloatArray
+    u: FloatArray
+    d: FloatArray
+    w_eps: FloatArray
+    sg: FloatArray
 
     def __init__(
         self,
@@ -154,51 +200,155 @@ class SlotineLiController(LearningController):
         self.Gamma = self._gamma_matrix(
             "Gamma", Gamma, self._default_gamma() if Gamma is None else 0.0
         )
-        self.v_r = np.zeros(n)
-        self.a_r = np.zeros(n)
-        # e and edot side by side, and Lambda e and Lambda edot: one product for both
-        self._ee = np.zeros(2 * n)
-        self.e, self.e_dot = self._ee[:n], self._ee[n:]
-        self._le2 = np.zeros(2 * n)
-        self._le, self._led = self._le2[:n], self._le2[n:]
-        self._lam2 = np.zeros(2 * n)
-        self._lam2_of: FloatArray | None = None
+        self._X = np.zeros(5 * n)  # the stacked inputs x
+        self._vector_space = robot.nq == n  # e = q_d - q (else pin.difference)
+        self._Z = np.zeros(len(self._BLOCKS) * n)  # the signals, see _BLOCKS
+        self._theta_tmp = np.zeros(self.basis.p)
+        self._plan: _Plan | None = None
+        self._views()
 
-    Lambda = GainMatrix()
-    K_D = GainMatrix()
-    _Lambda: FloatArray
-    _K_D: FloatArray
-    _Lambda_diag: FloatArray | None
-    _K_D_diag: FloatArray | None
+    def _views(self) -> None:
+        """Make the signals views of the stacked buffer (after ``__init__`` or a copy)."""
+        n, z, blocks = self._nv, self._Z, self._BLOCKS
+        for i, name in enumerate(blocks):
+            setattr(self, name, z[i * n : (i + 1) * n])
+        self._ee = z[: 2 * n]  # [e; edot]
+        self._head = z[: self._FILLED * n]  # what A x fills
+        if "tau" in blocks:  # RobustFEL: [tau_pd; P s; tau_nn] then [tau; tau_r]
+            first = blocks.index("tau_pd") * n
+            self._torques = z[first : first + 3 * n].reshape(3, n)
+            self._tau_tau_r = z[first + 3 * n : first + 5 * n].reshape(2, n)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        """Unpickling and ``copy.deepcopy``: make ``e``, ``edot``, ``Lambda e`` and
-        ``Lambda edot`` views of their stacked buffers again (a copy detaches views)."""
+        """Unpickling and ``copy.deepcopy``: make the signals views of their stacked buffer
+        again (a copy detaches views); the plan is rebuilt at the next step."""
         self.__dict__.update(state)
-        n = self._nv
-        self.e, self.e_dot = self._ee[:n], self._ee[n:]
-        self._le, self._led = self._le2[:n], self._le2[n:]
+        self._plan = None
+        self._views()
 
-    def _reference(
+    # ------------------------------------------------------------------ the plan
+    def _plan_rows(self, s_row: FloatArray) -> dict[str, FloatArray]:
+        """Extra rows of ``A`` of a subclass, by block name, given the row of ``s``."""
+        return {}
+
+    def _make_plan(self) -> _Plan:
+        """Fold the gains into ``A`` (see the class docstring); called when one changed."""
+        n = self._nv
+        eye, zero = np.eye(n), np.zeros((n, n))
+        lam = self._Lambda
+
+        def row(*blocks: FloatArray) -> FloatArray:  # x = [q; v; q_d; v_d; a_d]
+            return np.hstack(blocks)
+
+        e = row(-eye, zero, eye, zero, zero)
+        e_dot = row(zero, -eye, zero, eye, zero)
+        v = row(zero, eye, zero, zero, zero)
+        s = lam @ e + e_dot
+        v_r = lam @ e + row(zero, zero, zero, eye, zero)
+        a_r = lam @ e_dot + row(zero, zero, zero, zero, eye)
+        basis = self.basis
+        regressor: Callable[..., FloatArray]
+        arguments: tuple[FloatArray, ...]
+        if isinstance(basis, PinocchioBasis):  # polarized: the two regressor calls alone
+            polarized, v_eps = True, float(basis.v_eps)
+            at_reference = basis.friction_velocity == "reference"
+            regressor = basis.slotine_li_polarized
+            w = self.v_r if at_reference else self._X[n : 2 * n]  # friction velocity
+            arguments = (self.u, self.d, self.a_r, w, self.w_eps)
+        else:
+            polarized, v_eps, at_reference = False, 1.0, False
+            regressor, arguments = basis.slotine_li, (self._X[n : 2 * n], self.v_r, self.a_r)
+        gamma = self._Gamma
+        scalar_gamma = isinstance(gamma, float)
+        rows = {
+            "e": e,
+            "e_dot": e_dot,
+            "s": s,
+            "v_r": v_r,
+            "a_r": a_r,
+            "u": 0.5 * (v + v_r),
+            "d": 0.5 * (v - v_r),
+            "w_eps": (v_r if at_reference else v) / v_eps,
+            "sg": (self._dt * gamma if scalar_gamma else self._dt) * s,
+            "tau_pd": self._K_D @ s,
+            **self._plan_rows(s),
+        }
+        A = np.vstack([rows[name] for name in self._BLOCKS[: self._FILLED]])
+        return _Plan(
+            A=A,
+            basis=basis,
+            regressor=regressor,
+            arguments=arguments,
+            polarized=polarized,
+            v_eps=v_eps,
+            gamma=None if scalar_gamma else np.asarray(gamma),
+            leak=self._dt * self._sigma_theta,
+            simple=scalar_gamma and not self._sigma_theta,
+        )
+
+    # ------------------------------------------------------------------ one step
+    def _load(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
-    ) -> None:
-        e, e_dot, le = self.e, self.e_dot, self._le
-        if self._nq == self._nv:
-            np.subtract(q_d, q, e)
-        else:
-            e[:] = pin.difference(self.model, q, q_d)
-        np.subtract(v_d, v, e_dot)
-        lam = self._Lambda_diag
-        if lam is None:
-            np.matmul(self._Lambda, e, le)
-            np.matmul(self._Lambda, e_dot, self._led)
-        else:
-            if self._lam2_of is not lam:
-                self._lam2, self._lam2_of = np.concatenate((lam, lam)), lam
-            np.multiply(self._lam2, self._ee, self._le2)
-        np.add(e_dot, le, self.s)
-        np.add(v_d, le, self.v_r)
-        np.add(self._led, a_d, self.a_r)
+    ) -> float:
+        """Stack the inputs into ``x``; returns ``x . x`` (finite iff every input is)."""
+        x = self._X
+        if self._vector_space:
+            np.concatenate((q, v, q_d, v_d, a_d), out=x)
+            return x.dot(x)
+        n = self._nv
+        x[n : 2 * n] = v
+        x[2 * n : 3 * n] = pin.difference(self.model, q, q_d)
+        x[3 * n : 4 * n] = v_d
+        x[4 * n :] = a_d
+        return float(x.dot(x)) + sum(q.tolist())
+
+    def _compute(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        a_d: FloatArray,
+    ) -> FloatArray:
+        self._load(q, v, q_d, v_d, a_d)
+        return self._compute_loaded(t, q)
+
+    def _current_plan(self) -> _Plan:
+        """The plan, rebuilt if a gain, the basis or the basis's ``v_eps`` changed."""
+        plan, basis = self._plan, self.basis
+        stale = (
+            plan is None
+            or plan.basis is not basis
+            or (plan.polarized and getattr(basis, "v_eps", None) != plan.v_eps)  # public
+        )
+        if stale:
+            plan = self._plan = self._make_plan()
+        assert plan is not None
+        return plan
+
+    def _regress(self, q: FloatArray) -> FloatArray:
+        """Fill the signals from ``A x`` and return ``Y_SL`` at them."""
+        plan = self._current_plan()
+        np.dot(plan.A, self._X, self._head)
+        return plan.regressor(q, *plan.arguments)
+
+    def _adapt_theta(self, y: FloatArray) -> None:
+        """Euler step of ``theta_hat_dot = Gamma (Y^T s - sigma_theta (theta_hat - theta0))``
+        ((20), (30); the leak is off by default), from the plan's ``dt Gamma s``."""
+        plan, theta, g = self._plan, self.theta_hat, self._grad
+        assert plan is not None
+        np.dot(self.sg, y, g)  # dt Gamma Y^T s (dt Y^T s for a matrix Gamma)
+        if plan.leak:  # - dt sigma_theta (theta_hat - theta0), before theta_hat moves
+            tmp = self._theta_tmp
+            np.subtract(theta, self.theta0, tmp)
+            tmp *= plan.leak
+            if plan.gamma is None:
+                tmp *= float(self._Gamma)
+            g -= tmp
+        if plan.gamma is not None:
+            g = plan.gamma @ g
+        np.add(theta, g, theta)
 
     def _filtered_error(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray
@@ -207,11 +357,6 @@ class SlotineLiController(LearningController):
         e = q_d - q if self._nq == self._nv else np.array(pin.difference(self.model, q, q_d))
         e_dot = v_d - v
         return e, e_dot, e_dot + self.Lambda @ e
-
-    def _adapt_theta(self, y: FloatArray) -> None:
-        """Euler step of ``theta_hat_dot = Gamma (Y^T s - sigma_theta (theta_hat - theta0))``
-        ((20), (30); the leak is off by default)."""
-        self._learn(y, self.s, self.Gamma, self.sigma_theta)
 
     def _theta_energy(self, theta_true: FloatArray) -> float:
         """``1/2 theta_tilde^T Gamma^-1 theta_tilde`` (the weight term of (22) and (32))."""
@@ -229,3 +374,17 @@ class SlotineLiController(LearningController):
             "sigma_theta": self.sigma_theta,
             "basis": repr(self.basis),
         }
+
+
+class _Plan(NamedTuple):
+    """A Slotine–Li controller's gains folded for its per-step code (see its docstring)."""
+
+    A: FloatArray  # rows: the blocks of _BLOCKS but the last two; columns: x
+    basis: Basis  # the basis the plan was made for
+    regressor: Callable[..., FloatArray]  # basis.slotine_li(_polarized), called (q, *arguments)
+    arguments: tuple[FloatArray, ...]  # views of the stacked signals
+    polarized: bool  # a PinocchioBasis: call its slotine_li_polarized
+    v_eps: float  # the basis's v_eps folded into the w_eps rows
+    gamma: FloatArray | None  # a matrix Gamma (None: a scalar, folded into sg)
+    leak: float  # dt sigma_theta
+    simple: bool  # scalar Gamma, no leak: theta_hat += Y^T (dt Gamma s)

@@ -12,7 +12,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis
 from ..robot import Robot
-from .base import GainMatrix, apply_gain
+from .base import GainMatrix, Setting
 from .defaults import max_inverse_inertia
 from .learning import SlotineLiController
 
@@ -75,6 +75,22 @@ class RobustFEL(SlotineLiController):
 
     name = "robust_fel"
 
+    # ... tau_pd, P s (filled by A x), then tau_nn; tau and tau_r side by side after them
+    _BLOCKS = (
+        *SlotineLiController._BLOCKS[:-3],
+        "Ls",
+        "tau_pd",
+        "Ps",
+        "tau_nn",
+        "tau",
+        "tau_r",
+    )
+    _FILLED = len(_BLOCKS) - 3  # the blocks A x fills
+    alpha = Setting()
+    _alpha: float
+    Ps: FloatArray
+    Ls: FloatArray
+
     P = GainMatrix()
     _P: FloatArray
     _P_diag: FloatArray | None
@@ -125,8 +141,7 @@ class RobustFEL(SlotineLiController):
         # Phi_eff >= rho^2 cap keeps the layer's gain k = rho^2 / Phi_eff within
         # k dt lambda_max(P^1/2 M^-1 P^1/2) <= c, with M taken at the start pose (first step)
         self._cap: float | None = None
-        self._decay = math.exp(-self.alpha * self.dt)
-        self._Ps = np.zeros(robot.nv)
+        self._decay = math.exp(-self.alpha * self.dt)  # Phi's factor per step (the plan's)
         self.reset()
 
     def reset(self) -> None:
@@ -137,48 +152,67 @@ class RobustFEL(SlotineLiController):
         self.Phi_eff = self.Phi0
         self.s_norm = 0.0
 
-    def _compute(
-        self,
-        t: float,
-        q: FloatArray,
-        v: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
-        a_d: FloatArray,
-    ) -> FloatArray:
+    def _plan_rows(self, s_row: FloatArray) -> dict[str, FloatArray]:
+        self._decay = math.exp(-self.alpha * self.dt)
+        # ||s||_P = ||L^T s|| with P = L L^T: math.hypot of L^T s costs less than s^T P s
+        chol = np.linalg.cholesky(self._P)
+        return {"Ls": chol.T @ s_row, "Ps": self._P @ s_row}
+
+    def _views(self) -> None:
+        super()._views()
+        if not hasattr(self, "_coef"):  # [tau; tau_r] = C [tau_pd; P s; tau_nn]
+            self._coef = np.array([[1.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+        # what _compute_loaded reads on every step, in one attribute
+        self._step_views = (
+            self._X,
+            self._head,
+            self._ee,
+            self.Ls,
+            self.tau_nn,
+            self._coef,
+            self._torques,
+            self._tau_tau_r,
+            self.sg,
+            self._grad,
+        )
+
+    def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
         if self._cap is None:
             self._cap = self.boundary_cap(q)
-        self._reference(q, v, q_d, v_d, a_d)
-        s, tau, tau_r, a_hat = self.s, self.tau, self.tau_r, self.a_hat
-        y = self.basis.slotine_li(q, v, self.v_r, self.a_r)
-        apply_gain(self._K_D, self._K_D_diag, s, self.tau_pd)
-        np.dot(y, self.theta_hat, self.tau_nn)
+        x, head, ee, ls, tau_nn, coef, torques, tau_tau_r, sg, g = self._step_views
+        plan = self._current_plan()
+        np.dot(plan.A, x, head)  # e, edot, s, v_r, a_r, L^T s, tau_pd = K_D s, P s, ...
+        y = plan.regressor(q, *plan.arguments)
+        a_hat, theta = self.a_hat, self.theta_hat
+        np.dot(y, theta, tau_nn)
 
-        # bound estimate (15) and robust term (19) in the P-norm
-        # on floats: ||ebar|| from the stacked [e; edot], rho_hat = Y_rho^T a_hat
-        eb2 = float(self._ee.dot(self._ee))
-        eb = math.sqrt(eb2)
+        # bound estimate (15) and robust term (19) in the P-norm, on floats:
+        # ||ebar|| of the stacked [e; edot], rho_hat = Y_rho^T a_hat, ||s||_P = ||L^T s||
+        eb = math.hypot(*ee.tolist())
+        eb2 = eb * eb
         a0, a1, a2 = a_hat.tolist()
         rho = a0 + a1 * eb + a2 * eb2
-        ps = self._Ps
-        apply_gain(self._P, self._P_diag, s, ps)
-        ns = math.sqrt(max(float(s.dot(ps)), 0.0))
+        ns = math.hypot(*ls.tolist())
         phi = self.Phi
         if self.Phi_min > phi:
             phi = self.Phi_min
         if self.sampled_boundary and rho * rho * self._cap > phi:
             phi = rho * rho * self._cap
-        np.multiply(ps, rho / ns if rho * ns > phi else rho * rho / phi, tau_r)
         self.rho_hat, self.Phi_eff, self.s_norm = rho, phi, ns
-
-        np.add(self.tau_pd, self.tau_nn, tau)
-        np.add(tau, tau_r, tau)
+        # tau_r = k P s, tau = tau_pd + tau_nn + tau_r: one product [tau; tau_r] = C W
+        # over the stacked W = [tau_pd; P s; tau_nn], with k in C's middle column
+        coef[0, 1] = coef[1, 1] = rho / ns if rho * ns > phi else rho * rho / phi
+        np.dot(coef, torques, tau_tau_r)
 
         # learning laws (20), (28) and the boundary layer, explicit Euler over dt
         if not self.saturated:
-            self._adapt_theta(y)
+            if plan.simple:  # theta_hat += Y^T (dt Gamma s) (see _adapt_theta)
+                np.dot(sg, y, g)
+                np.add(theta, g, theta)
+            else:
+                self._adapt_theta(y)
             # a_hat += dt (gamma ||s||_P y_rho - sigma a_hat), then a_hat >= 0, on floats
-            dt, gn, sigma = self.dt, self.gamma * ns, self.sigma
+            dt, gn, sigma = self._dt, self.gamma * ns, self.sigma
             a_hat[0] = max(a0 + dt * (gn - sigma * a0), 0.0)
             a_hat[1] = max(a1 + dt * (gn * eb - sigma * a1), 0.0)
             a_hat[2] = max(a2 + dt * (gn * eb2 - sigma * a2), 0.0)

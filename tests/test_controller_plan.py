@@ -1,0 +1,202 @@
+"""The Slotine–Li controllers' stacked step (one product ``A x``) against the equations.
+
+A plain reference step, written here from MATH.md section 4 and eqs. (15), (19)-(21), (28),
+(30) with fresh arrays and matrix products everywhere, is run side by side with the
+controllers on seeded inputs; gains changed between steps must take effect.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rfel_pin import Robot
+from rfel_pin.bases import PinocchioBasis
+from rfel_pin.controllers import AdaptiveFEL, RobustFEL
+from rfel_pin.robot import smooth_sign
+
+
+def _inputs(robot: Robot, steps: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:
+    """Seeded ``(q, v, q_d, v_d, a_d)`` near a random configuration."""
+    rng = np.random.default_rng(seed)
+    q0 = pin.neutral(robot.model) + 0.1
+    rows = []
+    for _ in range(steps):
+        q = pin.integrate(robot.model, q0, 0.05 * rng.standard_normal(robot.nv))
+        q_d = pin.integrate(robot.model, q, 0.02 * rng.standard_normal(robot.nv))
+        v, v_d, a_d = (rng.standard_normal(robot.nv) * c for c in (0.3, 0.3, 1.0))
+        rows.append((q, v, q_d, v_d, a_d))
+    return rows
+
+
+class _Reference:
+    """Theorem 1 / Theorem 2 controller as the equations read (no buffers, no plan)."""
+
+    def __init__(self, ctrl: AdaptiveFEL | RobustFEL) -> None:
+        self.c = ctrl
+        self.theta = ctrl.theta_hat.copy()
+        self.a_hat = ctrl.a_hat.copy()
+        self.Phi = ctrl.Phi
+
+    def regressor(self, q, v, v_r, a_r):  # type: ignore[no-untyped-def]
+        basis = self.c.basis
+        y = self.c.robot.slotine_li_regressor(q, v, v_r, a_r)
+        if getattr(basis, "friction", False):
+            w = v_r if basis.friction_velocity == "reference" else v
+            y = np.hstack([y, np.diag(w), np.diag(smooth_sign(w, basis.v_eps))])
+        elif not hasattr(basis, "friction"):
+            y = basis.slotine_li(q, v, v_r, a_r).copy()
+        return y
+
+    def step(self, q, v, q_d, v_d, a_d) -> np.ndarray:  # type: ignore[no-untyped-def]
+        c = self.c
+        e = np.array(pin.difference(c.model, q, q_d))
+        e_dot = v_d - v
+        s = e_dot + c.Lambda @ e
+        v_r = v_d + c.Lambda @ e
+        a_r = a_d + c.Lambda @ e_dot
+        y = self.regressor(q, v, v_r, a_r)
+        tau = c.K_D @ s + y @ self.theta
+        gamma = c.Gamma if isinstance(c.Gamma, float) else np.asarray(c.Gamma)
+        grad = y.T @ s - c.sigma_theta * (self.theta - c.theta0)
+        if isinstance(c, RobustFEL):
+            eb = math.sqrt(e @ e + e_dot @ e_dot)
+            rho = self.a_hat @ np.array([1.0, eb, eb * eb])
+            ns = math.sqrt(s @ c.P @ s)
+            phi = max(self.Phi, c.Phi_min)
+            if c.sampled_boundary:
+                phi = max(phi, rho * rho * c._cap)
+            k = rho / ns if rho * ns > phi else rho * rho / phi
+            tau = tau + k * (c.P @ s)
+            a_dot = c.gamma * ns * np.array([1.0, eb, eb * eb]) - c.sigma * self.a_hat
+            self.a_hat = np.maximum(self.a_hat + c.dt * a_dot, 0.0)
+            self.Phi *= math.exp(-c.alpha * c.dt)
+        self.theta = self.theta + c.dt * (gamma * grad if np.ndim(gamma) == 0 else gamma @ grad)
+        return tau
+
+
+def _run_side_by_side(ctrl, rows, change=None) -> float:  # type: ignore[no-untyped-def]
+    """Largest relative torque and weight difference over the rows; ``change(k, ctrl)`` may
+    edit the controller's gains before step ``k`` (the reference reads them live)."""
+    ref = _Reference(ctrl)
+    worst = 0.0
+    for k, (q, v, q_d, v_d, a_d) in enumerate(rows):
+        if change is not None:
+            change(k, ctrl)
+        tau = ctrl.step(k * ctrl.dt, q, v, q_d, v_d, a_d)
+        tau_ref = ref.step(q, v, q_d, v_d, a_d)
+        for a, b in ((tau, tau_ref), (ctrl.theta_hat, ref.theta), (ctrl.a_hat, ref.a_hat)):
+            worst = max(worst, float(np.max(np.abs(a - b) / (1.0 + np.abs(b)))))
+    return worst
+
+
+@pytest.mark.parametrize("name", ["twolink", "panda", "kinova"])
+@pytest.mark.parametrize("kind", [RobustFEL, AdaptiveFEL])
+def test_default_step_equals_the_equations(
+    cached_robot: Callable[[str], Robot], name: str, kind: type
+) -> None:
+    """Default gains and basis (friction at v_r): torque, weights and bound estimates equal
+    the plain equations to 1e-10 over 150 steps, continuous joints (kinova) included."""
+    robot = cached_robot(name)
+    assert _run_side_by_side(kind(robot, dt=1e-3), _inputs(robot, 150)) < 1e-10
+
+
+def test_full_matrix_gains_equal_the_equations(cached_robot: Callable[[str], Robot]) -> None:
+    """Non-diagonal SPD Lambda, K_D, P, a matrix Gamma, a weight leak and measured-velocity
+    friction fold into the plan exactly as the matrix products they stand for."""
+    robot = cached_robot("panda")
+    n = robot.nv
+    rng = np.random.default_rng(3)
+
+    def spd(scale: float, size: int) -> np.ndarray:
+        b = rng.standard_normal((size, size)) * 0.1
+        return scale * (np.eye(size) + b @ b.T)
+
+    basis = PinocchioBasis(robot, friction=True, friction_velocity="measured")
+    probe = RobustFEL(robot, dt=1e-3, basis=basis)
+    ctrl = RobustFEL(
+        robot,
+        dt=1e-3,
+        basis=basis,
+        Lambda=spd(20.0, n),
+        K_D=spd(5.0, n),
+        P=spd(1.0, n),
+        Gamma=spd(float(probe.Gamma), basis.p),
+        sigma_theta=0.5,
+    )
+    assert _run_side_by_side(ctrl, _inputs(robot, 100, seed=1)) < 1e-10
+
+
+def test_table1_basis_goes_through_its_own_regressor(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """A basis other than Pinocchio's is called with v_r and a_r from the plan."""
+    twolink = cached_robot("twolink")
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="table1")
+    assert _run_side_by_side(ctrl, _inputs(twolink, 100)) < 1e-10
+
+
+def test_gains_changed_between_steps_take_effect(cached_robot: Callable[[str], Robot]) -> None:
+    """Assigning Lambda, K_D, P, Gamma, dt, sigma_theta, alpha or the basis's v_eps between
+    steps rebuilds the plan: the torques follow the equations with the new values."""
+    robot = cached_robot("panda")
+    ctrl = RobustFEL(robot, dt=1e-3)
+    lam, kd, gamma = ctrl.Lambda.copy(), ctrl.K_D.copy(), float(ctrl.Gamma)
+    edits = {
+        10: lambda c: setattr(c, "K_D", 2.0 * kd),
+        20: lambda c: setattr(c, "Lambda", 0.5 * lam),
+        30: lambda c: setattr(c, "P", np.eye(robot.nv)),
+        40: lambda c: setattr(c, "Gamma", 3.0 * gamma),
+        50: lambda c: setattr(c, "dt", 2e-3),
+        60: lambda c: setattr(c, "sigma_theta", 0.2),
+        70: lambda c: setattr(c, "alpha", 3.0),
+        80: lambda c: setattr(c.basis, "v_eps", 0.05),
+    }
+
+    def change(k: int, c: RobustFEL) -> None:
+        if k in edits:
+            edits[k](c)
+
+    assert _run_side_by_side(ctrl, _inputs(robot, 90), change) < 1e-10
+    assert ctrl.dt == 2e-3 and ctrl.alpha == 3.0
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_copies_keep_their_own_stacked_buffers(
+    cached_robot: Callable[[str], Robot], how: str
+) -> None:
+    """A copy made mid-run steps exactly like the original, and stepping it does not move
+    the original's signals (its views point into its own buffers and Pinocchio data)."""
+    twolink = cached_robot("twolink")
+    rows = _inputs(twolink, 60)
+    ctrl = RobustFEL(twolink, dt=1e-3)
+    for k, row in enumerate(rows[:30]):
+        ctrl.step(k * 1e-3, *row)
+    twin = copy.deepcopy(ctrl) if how == "deepcopy" else pickle.loads(pickle.dumps(ctrl))
+    for k, row in enumerate(rows[30:], start=30):
+        tau = ctrl.step(k * 1e-3, *row)
+        s_before = ctrl.s.copy()
+        tau_twin = twin.step(k * 1e-3, *row)
+        np.testing.assert_array_equal(tau, tau_twin)
+        np.testing.assert_array_equal(ctrl.s, s_before)
+    np.testing.assert_array_equal(ctrl.theta_hat, twin.theta_hat)
+    assert ctrl._Z is not twin._Z and np.shares_memory(twin.s, twin._Z)
+
+
+def test_signals_are_the_parts_of_the_torque(cached_robot: Callable[[str], Robot]) -> None:
+    """tau = tau_pd + tau_nn + tau_r to rounding, tau_pd = K_D s, tau_r along P s."""
+    robot = cached_robot("panda")
+    ctrl = RobustFEL(robot, dt=1e-3, a0=(5.0, 1.0, 0.0))
+    for k, row in enumerate(_inputs(robot, 5)):
+        tau = ctrl.step(k * 1e-3, *row)
+    np.testing.assert_allclose(tau, ctrl.tau_pd + ctrl.tau_nn + ctrl.tau_r, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ctrl.tau_pd, ctrl.K_D @ ctrl.s, rtol=1e-13, atol=1e-14)
+    ps = ctrl.P @ ctrl.s
+    cos = ctrl.tau_r @ ps / (np.linalg.norm(ctrl.tau_r) * np.linalg.norm(ps))
+    assert cos == pytest.approx(1.0, abs=1e-12)
