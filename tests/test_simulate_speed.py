@@ -1,0 +1,280 @@
+"""The optimised simulation loop (issue 7) records what a plain loop computes.
+
+``simulate()`` samples the trajectory by chunks, clips the torque itself, writes each sample
+as one row and tests divergence with one dot product; :func:`plain_run` here is the loop
+written the straightforward way, with the public calls only (``Trajectory.sample``,
+``Controller.step``, ``Plant.saturate``, ``Plant.advance``, Pinocchio's forward kinematics),
+and the two must agree sample by sample.  The trajectory is wrapped so that its chunked
+sampling is its per-step sampling stacked (the base class's ``sample_many``): both loops
+then see the same references and any difference is the loop's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rfel_pin import Robot
+from rfel_pin.controllers import PD, RobustFEL
+from rfel_pin.exceptions import SimulationDiverged
+from rfel_pin.simulation import Plant, Scenario, paper_scenario, robustness_scenario, simulate
+from rfel_pin.simulation.result import SERIES
+from rfel_pin.simulation.simulate import DIVERGENCE_LIMIT
+from rfel_pin.trajectories import CircleTrajectory, Trajectory, TrajectorySample
+
+DT = 1e-3
+TOL = 1e-12
+
+
+class PerStep(Trajectory):
+    """``inner`` with the base class's ``sample_many``: :meth:`sample` stacked."""
+
+    def __init__(self, inner: CircleTrajectory) -> None:
+        super().__init__(inner.robot, inner.period)
+        self.inner = inner
+
+    def sample(self, t: float) -> TrajectorySample:
+        return self.inner.sample(t)
+
+    def cartesian(self, t: float) -> Any:
+        return self.inner.cartesian(t)
+
+
+def plain_run(
+    robot: Robot,
+    controller: Any,
+    trajectory: Trajectory,
+    duration: float,
+    plant: Plant,
+    *,
+    record_every: int = 1,
+    q0: Any = None,
+) -> tuple[dict[str, np.ndarray], tuple[int, str, int] | None]:
+    """The samples of a run, and ``(step, quantity, joint)`` of its divergence (or ``None``)."""
+    n_steps = int(round(duration / DT))
+    q = np.array(trajectory.sample(0.0).q_d) if q0 is None else np.array(q0, dtype=float)
+    v = np.zeros(robot.nv)
+    substeps = plant.auto_substeps(q, DT)
+    model, data = robot.model, robot.model.createData()
+    samples: dict[str, list[Any]] = {name: [] for name in SERIES}
+    failure = None
+    for k in range(n_steps + 1):
+        t = k * DT
+        q_d, v_d, a_d = trajectory.sample(t)
+        tau, saturated = plant.saturate(controller.step(t, q, v, q_d, v_d, a_d))
+        controller.report_saturation(saturated)
+        if k % record_every == 0:
+            pin.forwardKinematics(model, data, q)
+            x = pin.updateFramePlacement(model, data, robot.ee_frame_id).translation.copy()
+            theta = controller.theta_hat
+            signals = {
+                "t": t,
+                "q": q,
+                "v": v,
+                "q_d": q_d,
+                "v_d": v_d,
+                "e": controller.e,
+                "x": x,
+                "x_d": trajectory.cartesian(t),
+                "tau": tau,
+                "tau_pd": controller.tau_pd,
+                "tau_nn": controller.tau_nn,
+                "tau_r": controller.tau_r,
+                "s": controller.s,
+                "rho_hat": controller.rho_hat,
+                "Phi": getattr(controller, "Phi_eff", controller.Phi),
+                "weight_norm": float(np.linalg.norm(theta)) if theta.size else 0.0,
+                "lyapunov": np.nan,
+            }
+            for name, value in signals.items():
+                samples[name].append(np.array(value, dtype=float))
+        for name, arr in (("v", v), ("tau", tau), ("q", q)):
+            if not np.sum(arr * arr) < DIVERGENCE_LIMIT**2:
+                bad = ~np.isfinite(arr) | (np.abs(arr) > DIVERGENCE_LIMIT)
+                joint = np.argmax(bad) if bad.any() else np.argmax(np.abs(arr))
+                failure = (k, name, int(joint))
+                break
+        if failure is not None or k == n_steps:
+            break
+        q, v = plant.advance(q, v, tau, t, DT, substeps)
+    return {name: np.array(values) for name, values in samples.items()}, failure
+
+
+def assert_same_samples(result: Any, plain: dict[str, np.ndarray]) -> None:
+    for name in SERIES:
+        got, want = getattr(result, name), plain[name]
+        assert got.shape == want.shape and got.dtype == np.float64, name
+        np.testing.assert_allclose(got, want, rtol=TOL, atol=TOL, err_msg=name)
+
+
+def scenario_case(
+    cached_robot: Callable[[str], Robot], case: str
+) -> tuple[Robot, Trajectory, Plant, float, Any]:
+    """Robot, trajectory, plant, duration and start of one of the compared runs."""
+    if case == "twolink":
+        robot = cached_robot("twolink")
+        return (
+            robot,
+            PerStep(CircleTrajectory.paper(robot)),
+            paper_scenario().plant(robot, 0),
+            1.0,
+            None,
+        )
+    if case == "panda":
+        robot = cached_robot("panda")
+        plant = robustness_scenario().plant(robot, 0)
+        return robot, PerStep(CircleTrajectory(robot)), plant, 0.4, None
+    if case == "twolink-saturated":  # started 0.5 rad off with 35 N m limits
+        robot = cached_robot("twolink")
+        trajectory = PerStep(CircleTrajectory.paper(robot))
+        q0 = trajectory.sample(0.0).q_d + 0.5
+        return robot, trajectory, Plant(robot, torque_limit=35.0), 1.0, q0
+    robot = cached_robot("panda")  # limits below the peaks of the circle's torques
+    plant = Plant(robot, torque_limit=PANDA_LIMITS)
+    return robot, PerStep(CircleTrajectory(robot)), plant, 0.4, None
+
+
+#: Torque limits [N m] that the Panda's default circle reaches on every joint but the last.
+PANDA_LIMITS = [30.0, 28.0, 30.0, 25.0, 4.7, 1.5, 0.45]
+
+
+@pytest.mark.parametrize("record_every", [1, 5])
+@pytest.mark.parametrize("case", ["twolink", "panda", "twolink-saturated", "panda-saturated"])
+def test_simulate_records_what_the_plain_loop_computes(
+    cached_robot: Callable[[str], Robot], case: str, record_every: int
+) -> None:
+    """simulate() equals the plain loop sample by sample to 1e-12 (RobustFEL, every k-th step)."""
+    robot, trajectory, plant, duration, q0 = scenario_case(cached_robot, case)
+    plain, failure = plain_run(
+        robot,
+        RobustFEL(robot, dt=DT),
+        trajectory,
+        duration,
+        plant,
+        record_every=record_every,
+        q0=q0,
+    )
+    assert failure is None
+    if case.endswith("saturated"):  # the clipping really is exercised
+        at_limit = np.abs(plain["tau"]) == plant.torque_limit
+        assert at_limit.any() and not at_limit.all()
+    result = simulate(
+        robot,
+        RobustFEL(robot, dt=DT),
+        trajectory,
+        duration,
+        plant=plant,
+        record_every=record_every,
+        q0=q0,
+    )
+    assert result.status == "completed"
+    assert_same_samples(result, plain)
+
+
+@pytest.mark.parametrize("record_every", [1, 5])
+def test_divergence_is_reported_at_the_plain_loops_step(
+    cached_robot: Callable[[str], Robot], record_every: int
+) -> None:
+    """An unstable PD on the Panda diverges at the plain loop's step, signal and joint."""
+    panda = cached_robot("panda")
+    trajectory = PerStep(CircleTrajectory(panda))
+    plant = Scenario(torque_limit=False).plant(panda, 0)
+    plain, failure = plain_run(
+        panda, PD(panda, dt=DT, K_v=30.0), trajectory, 1.0, plant, record_every=record_every
+    )
+    assert failure is not None
+    step, quantity, joint = failure
+    with pytest.raises(SimulationDiverged) as info:
+        simulate(
+            panda,
+            PD(panda, dt=DT, K_v=30.0),
+            trajectory,
+            1.0,
+            plant=plant,
+            record_every=record_every,
+        )
+    err = info.value
+    assert (err.step, err.quantity, err.joint) == (step, quantity, joint)
+    assert_same_samples(err.result, plain)
+
+
+def test_divergence_on_an_unrecorded_step_is_caught_there(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """A torque beyond the limit on a step that is not recorded stops the run at that step."""
+    robot = cached_robot("twolink")
+    inner = CircleTrajectory.paper(robot)
+
+    class Kick(PerStep):  # a huge desired velocity from step 33 on
+        def sample(self, t: float) -> TrajectorySample:
+            q_d, v_d, a_d = inner.sample(t)
+            return TrajectorySample(q_d, v_d + (1e6 if t >= 33 * DT else 0.0), a_d)
+
+    trajectory = Kick(inner)
+    plant = Plant(robot, torque_limit=None)
+    plain, failure = plain_run(robot, PD(robot, dt=DT), trajectory, 0.1, plant, record_every=5)
+    assert failure is not None and failure[0] == 33 and failure[1] == "tau"
+    result = simulate(
+        robot,
+        PD(robot, dt=DT),
+        trajectory,
+        0.1,
+        plant=plant,
+        record_every=5,
+        on_divergence="stop",
+    )
+    assert result.status == "diverged" and "step 33" in result.meta["failure"]
+    assert_same_samples(result, plain)
+
+
+class Scripted(PD):
+    """A PD whose torques are replaced by a script, and which logs its saturation reports."""
+
+    def __init__(self, robot: Robot, script: np.ndarray) -> None:
+        super().__init__(robot, dt=DT)
+        self.script, self.calls, self.reports = script, 0, []  # type: list[bool]
+        self.out = np.zeros(robot.nv)
+
+    def _compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
+        super()._compute(t, q, v, q_d, v_d, a_d)
+        self.out[:] = self.script[self.calls]
+        self.calls += 1
+        return self.out
+
+    def report_saturation(self, saturated: bool) -> None:
+        self.reports.append(saturated)
+        super().report_saturation(saturated)
+
+
+@pytest.mark.parametrize("name", ["twolink", "panda"])
+def test_clipping_is_plant_saturate_and_is_reported(
+    cached_robot: Callable[[str], Robot], name: str
+) -> None:
+    """The applied torque and the reported flag are Plant.saturate's, at and around the limits."""
+    robot = cached_robot(name)
+    limit = np.linspace(1.0, 2.0, robot.nv)
+    ulp = np.spacing(limit)
+    script = [
+        0.5 * limit,
+        limit,
+        -limit,
+        limit + ulp,
+        -limit - ulp,
+        limit - ulp,
+        np.where(np.arange(robot.nv) == robot.nv - 1, 3.0, 0.0),  # the last joint only
+        np.where(np.arange(robot.nv) == 0, -np.inf, 0.1),
+        -3.0 * limit,
+        np.where(np.arange(robot.nv) == 1, np.nan, 0.0),  # clipped (a NaN), then diverged
+    ]
+    plant = Plant(robot, torque_limit=limit)
+    ctrl = Scripted(robot, np.array(script))
+    result = simulate(robot, ctrl, CircleTrajectory(robot), 1.0, plant=plant, on_divergence="stop")
+    assert result.status == "diverged" and result.n_samples == len(script)
+    for k, tau in enumerate(script):
+        applied, flag = plant.saturate(tau)
+        assert np.array_equal(result.tau[k], applied, equal_nan=True), k
+        assert ctrl.reports[k] is flag, k
