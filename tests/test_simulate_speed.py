@@ -11,6 +11,7 @@ then see the same references and any difference is the loop's.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from typing import Any
 
@@ -25,6 +26,9 @@ from rfel_pin.simulation import Plant, Scenario, paper_scenario, robustness_scen
 from rfel_pin.simulation.result import SERIES
 from rfel_pin.simulation.simulate import DIVERGENCE_LIMIT
 from rfel_pin.trajectories import CircleTrajectory, Trajectory, TrajectorySample
+
+#: The module (``rfel_pin.simulation.simulate`` is the function, which shadows it).
+simulate_module = importlib.import_module("rfel_pin.simulation.simulate")
 
 DT = 1e-3
 TOL = 1e-12
@@ -142,12 +146,25 @@ def scenario_case(
 PANDA_LIMITS = [30.0, 28.0, 30.0, 25.0, 4.7, 1.5, 0.45]
 
 
+def without_fast_paths(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make simulate() clip with numpy only and copy the end-effector position per sample."""
+    monkeypatch.setattr(simulate_module, "_FLOAT_CLIP_MAX_DOF", 0)
+    monkeypatch.setattr(simulate_module, "_live_translation", lambda *args: None)
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "plain-paths"])
 @pytest.mark.parametrize("record_every", [1, 5])
 @pytest.mark.parametrize("case", ["twolink", "panda", "twolink-saturated", "panda-saturated"])
 def test_simulate_records_what_the_plain_loop_computes(
-    cached_robot: Callable[[str], Robot], case: str, record_every: int
+    cached_robot: Callable[[str], Robot],
+    monkeypatch: pytest.MonkeyPatch,
+    case: str,
+    record_every: int,
+    fast: bool,
 ) -> None:
     """simulate() equals the plain loop sample by sample to 1e-12 (RobustFEL, every k-th step)."""
+    if not fast:
+        without_fast_paths(monkeypatch)
     robot, trajectory, plant, duration, q0 = scenario_case(cached_robot, case)
     plain, failure = plain_run(
         robot,
@@ -250,11 +267,17 @@ class Scripted(PD):
         super().report_saturation(saturated)
 
 
+@pytest.mark.parametrize("float_test", [True, False])
 @pytest.mark.parametrize("name", ["twolink", "panda"])
 def test_clipping_is_plant_saturate_and_is_reported(
-    cached_robot: Callable[[str], Robot], name: str
+    cached_robot: Callable[[str], Robot],
+    monkeypatch: pytest.MonkeyPatch,
+    name: str,
+    float_test: bool,
 ) -> None:
     """The applied torque and the reported flag are Plant.saturate's, at and around the limits."""
+    if not float_test:  # the numpy clipping alone, as for arms of many joints
+        without_fast_paths(monkeypatch)
     robot = cached_robot(name)
     limit = np.linspace(1.0, 2.0, robot.nv)
     ulp = np.spacing(limit)
@@ -278,3 +301,48 @@ def test_clipping_is_plant_saturate_and_is_reported(
         applied, flag = plant.saturate(tau)
         assert np.array_equal(result.tau[k], applied, equal_nan=True), k
         assert ctrl.reports[k] is flag, k
+
+
+def test_live_translation_follows_the_kinematics(cached_robot: Callable[[str], Robot]) -> None:
+    """The frame translation the loop reads in place tracks updateFramePlacement's."""
+    robot = cached_robot("panda")
+    model, data, fid = robot.model, robot.model.createData(), robot.ee_frame_id
+    live = simulate_module._live_translation(model, data, fid, robot.neutral())
+    assert live is not None  # Pinocchio's bindings return data's placements by reference
+    rng = np.random.default_rng(1)
+    for q in [robot.random_configuration(rng) for _ in range(3)]:
+        pin.forwardKinematics(model, data, q)
+        fresh = pin.updateFramePlacement(model, data, fid).translation
+        assert np.array_equal(live, fresh)
+
+
+def test_observers_see_every_recorded_step(cached_robot: Callable[[str], Robot]) -> None:
+    """on_step gets each recorded step's k, t, q, x and x_d, as fresh arrays for x."""
+    robot = cached_robot("twolink")
+    seen: list[tuple[Any, ...]] = []
+
+    class Watch:
+        def on_start(self, *args: Any) -> None:
+            pass
+
+        def on_step(self, k: int, t: float, q: Any, x: Any, x_d: Any) -> None:
+            seen.append((k, t, q.copy(), x, np.array(x_d)))
+
+        def on_end(self, result: Any) -> None:
+            pass
+
+    result = simulate(
+        robot,
+        RobustFEL(robot, dt=DT),
+        CircleTrajectory.paper(robot),
+        0.1,
+        scenario=paper_scenario(),
+        observers=[Watch()],
+        record_every=3,
+    )
+    assert [s[0] for s in seen] == list(range(0, 101, 3))
+    for i, (k, t, q, x, x_d) in enumerate(seen):
+        assert t == result.t[i] == k * DT
+        assert np.array_equal(q, result.q[i]) and np.array_equal(x, result.x[i])
+        assert np.array_equal(x_d, result.x_d[i])
+    assert len({id(s[3]) for s in seen}) == len(seen)  # not one reused buffer

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 import time as _time
 import warnings
 from collections.abc import Sequence
@@ -115,10 +116,9 @@ def simulate(
         substeps = plant.auto_substeps(q, dt)
     substeps = _count("substeps", substeps)
 
-    rec = _Recorder(robot, n_steps // record_every + 1)
+    rec = _Recorder(robot, n_steps // record_every + 1, record_every)
     theta_true = _true_parameters(controller, plant) if lyapunov else None
-    reference = _Reference(trajectory, dt)
-    cartesian = getattr(trajectory, "cartesian", None)
+    reference = _Reference(trajectory, dt, robot)
     meta = {
         "robot": robot.name,
         "controller": type(controller).__name__,
@@ -135,12 +135,39 @@ def simulate(
     }
     live = list(observers)
 
+    # The loop runs 1000 times per simulated second at dt = 1 ms and, besides the controller
+    # and the plant, does a few dozen small operations per step; a Python call or an
+    # attribute lookup costs about what one of them does, so everything is bound to a local
+    # name here and the loop is written inline (see _Reference and _Recorder for the layout).
+    c = controller
+    compute, report, advance = c._compute, c.report_saturation, plant.advance
     fk_model, fk_data, fid = robot.model, robot.model.createData(), robot.ee_frame_id
-    compute = controller._compute
-    advance = plant.advance
-    saturate = plant._saturate  # into a buffer: recorded (copied) and used before the next step
-    report = controller.report_saturation
+    forward_kinematics, frame_placement = pin.forwardKinematics, pin.updateFramePlacement
+    x_live = _live_translation(fk_model, fk_data, fid, q)
+    minimum, maximum, concatenate, le = np.minimum, np.maximum, np.concatenate, operator.le
+    # Plant.saturate, done here with -limit computed once per run; for a few joints, a test
+    # on Python floats first, |tau_i| <= limit_i (which a NaN fails), lets the usual unclipped
+    # torque through without the clipping's numpy calls.
+    limit = plant.torque_limit
+    low: Any = None
+    clipped: Any = None
+    highs: Any = None
+    if limit is not None:
+        low, clipped = np.negative(limit), np.zeros(robot.nv)
+        if robot.nv <= _FLOAT_CLIP_MAX_DOF:
+            highs = limit.tolist()
+    tails, states, desired_rows = rec.tails, rec.states, rec.desired_rows
+    scratch_tqv = states[rec.scratch]  # tau, q, v of the steps not recorded
+    add_t, add_rho, add_phi, add_weight, add_lyap = (rec.scalars[s].append for s in rec.SCALARS)
+    bulk = reference.bulk
+    ref_start = ref_size = 0
+    q_ds: Any = ()
+    v_ds: Any = ()
+    a_ds: Any = ()
+    x_ds: Any = None
+    x_d: Any = None
     tick = max(1, n_steps // 100)
+    n = 0  # samples recorded
     status, failure = "completed", None
     k = 0
     try:
@@ -148,31 +175,61 @@ def simulate(
             _notify(live, obs, "on_start", robot, trajectory, duration, dt)
         for k in range(n_steps + 1):
             t = k * dt
-            q_d, v_d, a_d = reference.sample(k)
+            i = k - ref_start
+            if i >= ref_size:
+                ref_start, ref_size, q_ds, v_ds, a_ds, x_ds = reference.chunk(k)
+                if bulk:
+                    rec.put_desired(k, q_ds, v_ds, x_ds)
+                i = 0
+            q_d, v_d, a_d = q_ds[i], v_ds[i], a_ds[i]
             record = k % record_every == 0
             lyap = math.nan
             if record and theta_true is not None:
                 m_true = pin.crba(plant.model, plant.data, q)
                 m_true = np.triu(m_true) + np.triu(m_true, 1).T
                 lyap = controller.lyapunov(q, v, q_d, v_d, m_true, theta_true)  # type: ignore[attr-defined]
-            tau_cmd = compute(t, q, v, q_d, v_d, a_d)
-            tau, sat = saturate(tau_cmd)
-            report(sat)
+            # the controller's buffer (kept until its next step), or the clipped torque
+            tau = compute(t, q, v, q_d, v_d, a_d)
+            saturated = False
+            if limit is not None and not (
+                highs is not None and all(map(le, map(abs, tau.tolist()), highs))
+            ):  # == np.clip(tau, -limit, limit), a NaN kept (and counted as clipped)
+                minimum(tau, limit, out=clipped)
+                maximum(clipped, low, out=clipped)
+                saturated = clipped.tolist() != tau.tolist()
+                tau = clipped
+            report(saturated)
             if record:
-                pin.forwardKinematics(fk_model, fk_data, q)
-                x = pin.updateFramePlacement(fk_model, fk_data, fid).translation
-                if cartesian is not None:
-                    x_d = reference.cartesian(k)
-                else:
-                    pin.forwardKinematics(fk_model, fk_data, q_d)
-                    x_d = pin.updateFramePlacement(fk_model, fk_data, fid).translation
-                rec.add(t, q, v, q_d, v_d, x, x_d, tau, controller, lyap)
-                for obs in list(live):
-                    _notify(live, obs, "on_step", k, t, q, x, x_d)
-            bad = _diverged(q, v, tau, controller, k)
-            if bad is not None:
-                status, failure = "diverged", (k, t, *bad, {"q": q, "v": v, "tau": tau})
-                break
+                forward_kinematics(fk_model, fk_data, q)
+                placement = frame_placement(fk_model, fk_data, fid)
+                x = placement.translation if x_live is None else x_live
+                if not bulk:
+                    x_d = reference.desired(k, q_d, v_d, desired_rows[n])
+                concatenate((tau, q, v, x, c.e, c.tau_pd, c.tau_nn, c.tau_r, c.s), out=tails[n])
+                add_t(t)
+                add_rho(c.rho_hat)
+                add_phi(getattr(c, "Phi_eff", c.Phi))
+                th = c.theta_hat
+                add_weight(math.sqrt(float(th.dot(th))) if th.size else 0.0)
+                add_lyap(lyap)
+                tqv = states[n]
+                n += 1
+                rec.n = n
+                if live:
+                    if bulk:
+                        x_d = None if x_ds is None else x_ds[i]
+                    x = x.copy()  # a fresh array, as the observers always had
+                    for obs in list(live):
+                        _notify(live, obs, "on_step", k, t, q, x, x_d)
+            else:
+                concatenate((tau, q, v), out=scratch_tqv)
+                tqv = scratch_tqv
+            state_ok = tqv.dot(tqv) < _STATE_LIMIT2  # one sum of squares of tau, q and v
+            if not state_ok or k % 64 == 0:
+                bad = _diverged(q, v, tau, controller, k, state_ok)
+                if bad is not None:
+                    status, failure = "diverged", (k, t, *bad, {"q": q, "v": v, "tau": tau})
+                    break
             if k == n_steps:
                 break
             q, v = advance(q, v, tau, t, dt, substeps)
@@ -280,12 +337,34 @@ def _check_observers(observers: Any) -> None:
             )
 
 
+#: Up to this many joints :func:`simulate` tests the torque against its limits on Python
+#: floats before clipping it with numpy, which it skips when no joint is beyond its limit
+#: (the test costs about what the clipping does at ~25 joints).
+_FLOAT_CLIP_MAX_DOF = 16
+
+#: Squared norm of ``(tau, q, v)`` below which :func:`simulate` skips :func:`_diverged`'s test
+#: of each signal: the divergence test is ``|x|^2 < DIVERGENCE_LIMIT^2`` on ``v``, ``tau`` and
+#: ``q`` separately, and their sum of squares, taken in one dot product, bounds each of them.
+#: A hair below the limit, so that the rounding of that one longer sum cannot let a signal
+#: at the limit through: a step passes the quick test only if it passes the precise one.
+_STATE_LIMIT2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT * (1.0 - 1e-9)
+
+
 def _diverged(
-    q: FloatArray, v: FloatArray, tau: FloatArray, controller: Controller, k: int
+    q: FloatArray,
+    v: FloatArray,
+    tau: FloatArray,
+    controller: Controller,
+    k: int,
+    state_ok: bool = False,
 ) -> tuple[str, int | None] | None:
-    """``(quantity, joint)`` when the state, torque or (every 64 steps) an estimate diverged."""
+    """``(quantity, joint)`` when the state, torque or (every 64 steps) an estimate diverged.
+
+    ``state_ok``: the caller knows ``|v|, |tau|, |q| < DIVERGENCE_LIMIT`` (it checked the sum
+    of squares against ``_STATE_LIMIT2``) and wants the estimate test only.
+    """
     limit2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT
-    if not v.dot(v) + tau.dot(tau) + q.dot(q) < limit2:  # one test for all (NaN fails it)
+    if not state_ok and not v.dot(v) + tau.dot(tau) + q.dot(q) < limit2:  # NaN fails it
         for name, arr in (("v", v), ("tau", tau), ("q", q)):
             if not arr.dot(arr) < limit2:
                 bad = ~np.isfinite(arr) | (np.abs(arr) > DIVERGENCE_LIMIT)
@@ -295,6 +374,21 @@ def _diverged(
         if not math.isfinite(w) or not math.isfinite(controller.rho_hat):
             return "estimate", None
     return None
+
+
+def _live_translation(model: pin.Model, data: pin.Data, fid: int, q: FloatArray) -> Any:
+    """``data.oMf[fid].translation`` as an array over ``data``'s memory, or ``None``.
+
+    Pinocchio's bindings hand out the placements of ``data`` by reference, so this array
+    follows every ``pin.updateFramePlacement(model, data, fid)``, and the simulation loop
+    saves the copy that ``.translation`` makes at each recorded step (a third of the cost of
+    the end-effector position).  Checked rather than assumed: after the kinematics at ``q``
+    the array must hold the frame's (non-zero) translation, else the loop copies it per step.
+    """
+    live = data.oMf[fid].translation
+    pin.forwardKinematics(model, data, q)
+    fresh = pin.updateFramePlacement(model, data, fid).translation
+    return live if fresh.any() and np.array_equal(live, fresh) else None
 
 
 def _divergence_message(
@@ -375,101 +469,112 @@ class _Reference:
 
     An rfel_pin :class:`~rfel_pin.trajectories.Trajectory` is sampled by chunks of steps
     with ``sample_many`` and ``cartesian_many`` (its contract: :meth:`sample` and
-    :meth:`cartesian` stacked), which costs a fraction of one call per step; any other
-    object with a ``sample(t)`` method is called once per step.
+    :meth:`cartesian` stacked), which costs a fraction of one call per step; the loop indexes
+    the stacked arrays, and :meth:`_Recorder.put_desired` copies a chunk's ``q_d``, ``v_d``
+    and ``x_d`` into the recorded rows at once.  Any other object with a ``sample(t)``
+    method is called once per step, its arrays passed on untouched, and :meth:`desired`
+    writes them into the recorded row.
     """
 
     CHUNK = 256
 
-    def __init__(self, trajectory: Any, dt: float) -> None:
+    def __init__(self, trajectory: Any, dt: float, robot: Robot) -> None:
         self.trajectory = trajectory
         self.dt = dt
         self.bulk = isinstance(trajectory, Trajectory)
-        self.start = self.stop = 0
-        self.rows: tuple[Any, ...] = ()
-        self.x_rows: Any = None
+        self.cartesian = getattr(trajectory, "cartesian", None)
+        # kinematics data of its own: the loop's holds the measured x (see _live_translation)
+        self.fk_model, self.fk_data = robot.model, robot.model.createData()
+        self.fid = robot.ee_frame_id
 
-    def sample(self, k: int) -> Any:
-        """``(q_d, v_d, a_d)`` at step ``k`` (views of a chunk: read, do not keep)."""
+    def chunk(self, k: int) -> tuple[int, int, Any, Any, Any, Any]:
+        """``(start, size, q_d, v_d, a_d, x_d)`` for the ``size`` steps from ``start = k``,
+        each indexed by ``step - start`` (``x_d``: ``None`` where the trajectory has no
+        ``cartesian_many``, and for a per-step trajectory, which :meth:`desired` serves)."""
         if not self.bulk:
-            return self.trajectory.sample(k * self.dt)
-        if not self.start <= k < self.stop:
-            self._fill(k)
-        i = k - self.start
-        q_d, v_d, a_d = self.rows
-        return q_d[i], v_d[i], a_d[i]
-
-    def cartesian(self, k: int) -> Any:
-        """``x_d`` at step ``k`` from the trajectory's ``cartesian`` (which may be ``None``)."""
-        if not self.bulk:
-            return self.trajectory.cartesian(k * self.dt)
-        if not self.start <= k < self.stop:
-            self._fill(k)
-        return None if self.x_rows is None else self.x_rows[k - self.start]
-
-    def _fill(self, k: int) -> None:
+            q_d, v_d, a_d = self.trajectory.sample(k * self.dt)
+            return k, 1, (q_d,), (v_d,), (a_d,), None
         ts = np.arange(k, k + self.CHUNK) * self.dt  # the floats k * dt of the loop
-        self.rows = tuple(self.trajectory.sample_many(ts))
-        self.x_rows = self.trajectory.cartesian_many(ts)
-        self.start, self.stop = k, k + self.CHUNK
+        q_d, v_d, a_d = self.trajectory.sample_many(ts)
+        return k, self.CHUNK, q_d, v_d, a_d, self.trajectory.cartesian_many(ts)
+
+    def desired(self, k: int, q_d: Any, v_d: Any, out: FloatArray) -> Any:
+        """Write ``[q_d | v_d | x_d]`` of a per-step trajectory at step ``k`` into ``out``;
+        return ``x_d`` as the trajectory gave it (for observers).
+
+        ``x_d`` is ``cartesian(t)`` when the trajectory has that method (``None``, recorded as
+        NaN, where it returns ``None``), else the forward kinematics of ``q_d``.
+        """
+        cartesian = self.cartesian
+        if cartesian is not None:
+            x_d = cartesian(k * self.dt)
+        else:
+            pin.forwardKinematics(self.fk_model, self.fk_data, q_d)
+            x_d = pin.updateFramePlacement(self.fk_model, self.fk_data, self.fid).translation
+        np.concatenate((q_d, v_d, _NO_X_D if x_d is None else x_d), out=out)
+        return x_d
+
+
+#: The recorded ``x_d`` of a trajectory without Cartesian targets.
+_NO_X_D = np.full(3, np.nan)
 
 
 class _Recorder:
-    """Preallocated arrays filled one sample at a time.
+    """Preallocated rows, one per sample, and lists for the scalars.
 
-    The vector signals of a sample go into one row of one array (a single ``concatenate``)
-    and the scalars into lists; :meth:`result` splits them into the named arrays.
+    The vector signals of a sample share one row, ordered for the simulation loop::
+
+        q_d | v_d | x_d | tau | q | v | x | e | tau_pd | tau_nn | tau_r | s
+        <- desired_rows ->|<------------------------ tails ----------------------->
+                          |<-- states -->|
+
+    The desired part comes a chunk of steps at a time from :meth:`put_desired` (or per step
+    from :meth:`_Reference.desired`); the rest is one ``concatenate`` per sample, into
+    :attr:`tails`; the divergence test is one dot product over :attr:`states`, ``tau | q |
+    v`` (never ``x_d``, which may be NaN).  The extra last row, :attr:`scratch`, takes the
+    ``tau | q | v`` of the steps that are not recorded.  :meth:`result` splits the rows into
+    the named arrays.
     """
 
-    _VECTORS = ("q", "v", "q_d", "v_d", "e", "x", "x_d", "tau", "tau_pd", "tau_nn", "tau_r", "s")
+    _LAYOUT = ("q_d", "v_d", "x_d", "tau", "q", "v", "x", "e", "tau_pd", "tau_nn", "tau_r", "s")
+    SCALARS = ("t", "rho_hat", "Phi", "weight_norm", "lyapunov")
 
-    def __init__(self, robot: Robot, capacity: int) -> None:
+    def __init__(self, robot: Robot, capacity: int, every: int) -> None:
         nq, nv = robot.nq, robot.nv
-        self.model = robot.model
         self.n = 0
+        self.capacity, self.every = capacity, every
         widths = {"q": nq, "q_d": nq, "x": 3, "x_d": 3}
-        self._columns: dict[str, slice] = {}
+        self.columns: dict[str, slice] = {}
         start = 0
-        for name in self._VECTORS:
+        for name in self._LAYOUT:
             width = widths.get(name, nv)
-            self._columns[name] = slice(start, start + width)
+            self.columns[name] = slice(start, start + width)
             start += width
-        self._rows = np.zeros((capacity, start))
-        self._no_x = np.full(3, np.nan)  # x_d of a trajectory whose cartesian(t) is None
-        self._scalars: dict[str, list[float]] = {
-            name: [] for name in ("t", "rho_hat", "Phi", "weight_norm", "lyapunov")
-        }
+        self.rows = np.zeros((capacity + 1, start))
+        self.scratch = capacity
+        tail = self.columns["tau"].start
+        self.desired_rows = self.rows[:, :tail]
+        self.tails = self.rows[:, tail:]
+        self.states = self.rows[:, tail : self.columns["v"].stop]
+        self.scalars: dict[str, list[float]] = {name: [] for name in self.SCALARS}
 
-    def add(
-        self,
-        t: float,
-        q: FloatArray,
-        v: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
-        x: FloatArray,
-        x_d: FloatArray,
-        tau: FloatArray,
-        c: Controller,
-        lyap: float,
-    ) -> None:
-        i = self.n
-        if x_d is None:
-            x_d = self._no_x
-        vectors = (q, v, q_d, v_d, c.e, x, x_d, tau, c.tau_pd, c.tau_nn, c.tau_r, c.s)
-        np.concatenate(vectors, out=self._rows[i])
-        sc = self._scalars
-        sc["t"].append(t)
-        sc["rho_hat"].append(c.rho_hat)
-        sc["Phi"].append(getattr(c, "Phi_eff", c.Phi))
-        th = c.theta_hat
-        sc["weight_norm"].append(math.sqrt(float(th.dot(th))) if th.size else 0.0)
-        sc["lyapunov"].append(lyap)
-        self.n = i + 1
+    def put_desired(self, k: int, q_d: Any, v_d: Any, x_d: Any) -> None:
+        """Write ``q_d``, ``v_d`` and ``x_d`` (NaN if ``None``) of the recorded steps among
+        ``k, k + 1, ...`` (one row of the arrays per step) into their samples' rows."""
+        every = self.every
+        first = -k % every  # index of the chunk's first recorded step
+        n = (k + first) // every  # its sample
+        rows = self.rows[n : self.capacity]
+        count = min(len(rows), len(range(first, len(q_d), every)))
+        rows = rows[:count]
+        cols = self.columns
+        rows[:, cols["q_d"]] = q_d[first::every][:count]
+        rows[:, cols["v_d"]] = v_d[first::every][:count]
+        rows[:, cols["x_d"]] = np.nan if x_d is None else x_d[first::every][:count]
 
     def result(self, meta: dict[str, Any], status: str) -> SimulationResult:
         n = self.n
-        arrays = {name: self._rows[:n, cols].copy() for name, cols in self._columns.items()}
-        for name, values in self._scalars.items():
+        arrays = {name: self.rows[:n, cols].copy() for name, cols in self.columns.items()}
+        for name, values in self.scalars.items():
             arrays[name] = np.array(values[:n], dtype=float)
         return SimulationResult(**arrays, meta=meta, status=status)
