@@ -144,7 +144,7 @@ def simulate(
     fk_model, fk_data, fid = robot.model, robot.model.createData(), robot.ee_frame_id
     forward_kinematics, frame_placement = pin.forwardKinematics, pin.updateFramePlacement
     x_live = _live_translation(fk_model, fk_data, fid, q)
-    minimum, maximum, concatenate, le = np.minimum, np.maximum, np.concatenate, operator.le
+    minimum, maximum, le = np.minimum, np.maximum, operator.le
     # Plant.saturate, done here with -limit computed once per run; for a few joints, a test
     # on Python floats first, |tau_i| <= limit_i (which a NaN fails), lets the usual unclipped
     # torque through without the clipping's numpy calls.
@@ -156,9 +156,11 @@ def simulate(
         low, clipped = np.negative(limit), np.zeros(robot.nv)
         if robot.nv <= _FLOAT_CLIP_MAX_DOF:
             highs = limit.tolist()
+    concatenate = _concatenate
     tails, states, desired_rows = rec.tails, rec.states, rec.desired_rows
     scratch_tqv = states[rec.scratch]  # tau, q, v of the steps not recorded
     add_t, add_rho, add_phi, add_weight, add_lyap = (rec.scalars[s].append for s in rec.SCALARS)
+    sqrt, nan = math.sqrt, math.nan
     bulk = reference.bulk
     ref_start = ref_size = 0
     q_ds: Any = ()
@@ -183,7 +185,7 @@ def simulate(
                 i = 0
             q_d, v_d, a_d = q_ds[i], v_ds[i], a_ds[i]
             record = k % record_every == 0
-            lyap = math.nan
+            lyap = nan
             if record and theta_true is not None:
                 m_true = pin.crba(plant.model, plant.data, q)
                 m_true = np.triu(m_true) + np.triu(m_true, 1).T
@@ -210,7 +212,7 @@ def simulate(
                 add_rho(c.rho_hat)
                 add_phi(getattr(c, "Phi_eff", c.Phi))
                 th = c.theta_hat
-                add_weight(math.sqrt(float(th.dot(th))) if th.size else 0.0)
+                add_weight(sqrt(th.dot(th)) if th.size else 0.0)  # the float64 is a float
                 add_lyap(lyap)
                 tqv = states[n]
                 n += 1
@@ -336,6 +338,10 @@ def _check_observers(observers: Any) -> None:
                 f"implements on_start, on_step and on_end (see rfel_pin.simulation.Observer)"
             )
 
+
+#: ``np.concatenate`` without its ``__array_function__`` dispatch (NEP 18), which costs a
+#: third of a small concatenate; the simulation loop passes it ndarrays only.
+_concatenate = getattr(np.concatenate, "_implementation", np.concatenate)
 
 #: Up to this many joints :func:`simulate` tests the torque against its limits on Python
 #: floats before clipping it with numpy, which it skips when no joint is beyond its limit
