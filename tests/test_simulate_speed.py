@@ -346,3 +346,16 @@ def test_observers_see_every_recorded_step(cached_robot: Callable[[str], Robot])
         assert np.array_equal(q, result.q[i]) and np.array_equal(x, result.x[i])
         assert np.array_equal(x_d, result.x_d[i])
     assert len({id(s[3]) for s in seen}) == len(seen)  # not one reused buffer
+
+
+def test_quick_divergence_test_never_passes_a_diverged_signal() -> None:
+    """A tau | q | v whose one sum of squares passes the quick test has every signal in bounds."""
+    rng = np.random.default_rng(7)
+    limit2 = DIVERGENCE_LIMIT**2
+    for _ in range(2000):
+        n = int(rng.integers(1, 12))
+        tqv = rng.normal(size=3 * n) * rng.uniform(0.5, 2.0, size=3 * n)
+        tqv *= DIVERGENCE_LIMIT / np.sqrt(tqv.dot(tqv)) * (1.0 + rng.uniform(-3e-9, 3e-9))
+        if tqv.dot(tqv) < simulate_module._STATE_LIMIT2:
+            for part in (tqv[:n], tqv[n : 2 * n], tqv[2 * n :]):
+                assert part.dot(part) < limit2

@@ -27,6 +27,22 @@ from .scenario import Scenario, check_seed
 #: ``|v|`` [rad/s] or ``|tau|`` [N m] beyond which a run counts as diverged.
 DIVERGENCE_LIMIT = 1e4
 
+#: ``np.concatenate`` without its ``__array_function__`` dispatch (NEP 18), which costs a
+#: third of a small concatenate; the simulation loop passes it ndarrays only.
+_concatenate = getattr(np.concatenate, "_implementation", np.concatenate)
+
+#: Up to this many joints :func:`simulate` tests the torque against its limits on Python
+#: floats before clipping it with numpy, which it skips when no joint is beyond its limit
+#: (the test costs about what the clipping does at ~25 joints).
+_FLOAT_CLIP_MAX_DOF = 16
+
+#: Squared norm of ``(tau, q, v)`` below which :func:`simulate` skips :func:`_diverged`'s test
+#: of each signal: the divergence test is ``|x|^2 < DIVERGENCE_LIMIT^2`` on ``v``, ``tau`` and
+#: ``q`` separately, and their sum of squares, taken in one dot product, bounds each of them.
+#: A hair below the limit, so that the rounding of that one longer sum cannot let a signal
+#: at the limit through: a step passes the quick test only if it passes the precise one.
+_STATE_LIMIT2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT * (1.0 - 1e-9)
+
 
 def simulate(
     robot: Robot,
@@ -190,7 +206,7 @@ def simulate(
                 m_true = pin.crba(plant.model, plant.data, q)
                 m_true = np.triu(m_true) + np.triu(m_true, 1).T
                 lyap = controller.lyapunov(q, v, q_d, v_d, m_true, theta_true)  # type: ignore[attr-defined]
-            # the controller's buffer (kept until its next step), or the clipped torque
+            # tau: the controller's buffer (valid until its next step), or `clipped`
             tau = compute(t, q, v, q_d, v_d, a_d)
             saturated = False
             if limit is not None and not (
@@ -337,23 +353,6 @@ def _check_observers(observers: Any) -> None:
                 f"observer {obs!r} lacks the method(s) {', '.join(missing)}; an observer "
                 f"implements on_start, on_step and on_end (see rfel_pin.simulation.Observer)"
             )
-
-
-#: ``np.concatenate`` without its ``__array_function__`` dispatch (NEP 18), which costs a
-#: third of a small concatenate; the simulation loop passes it ndarrays only.
-_concatenate = getattr(np.concatenate, "_implementation", np.concatenate)
-
-#: Up to this many joints :func:`simulate` tests the torque against its limits on Python
-#: floats before clipping it with numpy, which it skips when no joint is beyond its limit
-#: (the test costs about what the clipping does at ~25 joints).
-_FLOAT_CLIP_MAX_DOF = 16
-
-#: Squared norm of ``(tau, q, v)`` below which :func:`simulate` skips :func:`_diverged`'s test
-#: of each signal: the divergence test is ``|x|^2 < DIVERGENCE_LIMIT^2`` on ``v``, ``tau`` and
-#: ``q`` separately, and their sum of squares, taken in one dot product, bounds each of them.
-#: A hair below the limit, so that the rounding of that one longer sum cannot let a signal
-#: at the limit through: a step passes the quick test only if it passes the precise one.
-_STATE_LIMIT2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT * (1.0 - 1e-9)
 
 
 def _diverged(
