@@ -12,12 +12,15 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import COULOMB_SMOOTHING, Robot, smooth_sign
-from .disturbance import Sinusoids
+from .disturbance import Sinusoids, is_vectorised
 
 Disturbance = Callable[[float], FloatArray]
 
 #: Up to this many joints, :meth:`Plant.advance` integrates on Python floats (faster there).
 _SCALAR_MAX_DOF = 3
+
+#: Compiled RK4 steps of :meth:`Plant._advance_scalar`, by (joints, friction, disturbance kind).
+_SCALAR_KERNELS: dict[tuple[int, bool, str], Callable[..., tuple[FloatArray, FloatArray]]] = {}
 
 
 class Plant:
@@ -81,6 +84,8 @@ class Plant:
         else:
             self.torque_limit = _per_joint("torque_limit", torque_limit, n, positive=True)
         self._has_friction = bool(self.friction_v.any() or self.friction_c.any())
+        # read per step: pinocchio's model.nq / model.nv cost ~0.1 us each from Python
+        self._nv, self._vector_space = n, robot.model.nq == n
         self._tau_total = np.zeros(n)
         # Workspace of the per-step path (advance, _saturate): allocated once, reused.
         self._f = np.zeros(n)
@@ -93,6 +98,14 @@ class Plant:
         self._rk4: _RK4Workspace | None = None
         self._small_q = np.zeros(n)
         self._small_v = np.zeros(n)
+        # d at the three distinct stage times of a scalar RK4 step (t, t + h/2, t + h), for
+        # the disturbances that evaluate several times in one call (disturbance.is_vectorised)
+        self._d_times = np.zeros(3)
+        self._d_rows = np.zeros((3, n))
+        # how the RK4 paths evaluate the disturbance (_classify_disturbance), and for which
+        # object: worked out again only when plant.disturbance is reassigned
+        self._d_kind = "none"
+        self._d_kind_for: Disturbance | None = None
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """Unpickling and ``copy.deepcopy``: the RK4 workspace (views of its buffers) is
@@ -144,21 +157,24 @@ class Plant:
             np.subtract(tau, g, total)
         else:
             total[:] = tau
-        disturbance = self.disturbance
-        if disturbance is not None:
-            if t != self._d_time:
-                self._d_value[:] = disturbance(t)
-                self._d_time = t
-            np.add(total, self._d_value, total)
+        if self.disturbance is not None:
+            np.add(total, self._disturbance_at(t), total)
         return total
+
+    def _disturbance_at(self, t: float) -> FloatArray:
+        """``d(t)`` copied into a buffer, called only if ``t`` is not the last call's time."""
+        if t != self._d_time:
+            self._d_value[:] = self.disturbance(t)  # type: ignore[misc]
+            self._d_time = t
+        return self._d_value
 
     def advance(
         self, q: FloatArray, v: FloatArray, tau: FloatArray, t: float, dt: float, substeps: int
     ) -> tuple[FloatArray, FloatArray]:
         """State after ``dt`` [s] with ``tau`` held, by ``substeps`` RK4 steps."""
         self._d_time = math.nan  # d(t) may have changed since the last call
-        if self.model.nq == self.model.nv:
-            if self.model.nv <= _SCALAR_MAX_DOF:
+        if self._vector_space:
+            if self._nv <= _SCALAR_MAX_DOF:
                 return self._advance_scalar(q, v, tau, t, dt, substeps)
             return self._advance_vector_space(q, v, tau, t, dt, substeps)
         h = dt / substeps
@@ -244,64 +260,38 @@ class Plant:
         the state is kept in Python floats and only the forward dynamics sees arrays; the
         operations are those of the general loop, in the same order (with ``math.tanh``, and
         ``math.sin`` for a :class:`~rfel_pin.simulation.disturbance.Sinusoids` disturbance).
+        The step is compiled once per number of joints and kind of plant
+        (:func:`_scalar_rk4_source`): written out joint by joint, it has no loops over the
+        joints, lists or per-stage function calls, which cost as much as the rest.
         """
-        n = self.model.nv
-        h = dt / substeps
-        hh, h6 = 0.5 * h, h / 6.0
-        model, data, aba, tanh, sin = self.model, self.data, pin.aba, math.tanh, math.sin
-        qb, vb, tb = self._small_q, self._small_v, self._tau_total
-        tau_l = tau.tolist()
-        fv, fc, v_eps = self.friction_v.tolist(), self.friction_c.tolist(), self.v_eps
-        friction = self._has_friction
-        disturbance = self.disturbance
-        d_buf = self._d_value
-        d_time, d_val = math.nan, [0.0] * n
-        idx = range(n)
-        sines = None
-        if type(disturbance) is Sinusoids and disturbance.amplitude.size == n:
-            # its A sin(w t + p), evaluated here on floats (a numpy call per term costs more)
-            sines = list(
-                zip(
-                    disturbance.amplitude.tolist(),
-                    disturbance.omega.tolist(),
-                    disturbance.phase.tolist(),
-                    strict=True,
-                )
-            )
+        dist = self.disturbance
+        kind = self._d_kind if dist is self._d_kind_for else self._classify_disturbance()
+        key = (self._nv, self._has_friction, kind)
+        kernel = _SCALAR_KERNELS.get(key)
+        if kernel is None:
+            kernel = _SCALAR_KERNELS[key] = _compile_scalar_rk4(*key)
+        return kernel(self, q, v, tau, t, dt, substeps)
 
-        def acc(qs: list[float], vs: list[float], ts: float) -> list[float]:
-            nonlocal d_time, d_val
-            if disturbance is not None and ts != d_time:
-                if sines is not None:
-                    d_val = [a * sin(w * ts + p) for a, w, p in sines]
-                else:
-                    d_buf[:] = disturbance(ts)  # any (nv,) sequence, as in the general loop
-                    d_val = d_buf.tolist()
-                d_time = ts
-            for i in idx:
-                x = vs[i]
-                qb[i] = qs[i]
-                vb[i] = x
-                tot = tau_l[i] - (fv[i] * x + fc[i] * tanh(x / v_eps)) if friction else tau_l[i]
-                tb[i] = tot + d_val[i] if disturbance is not None else tot
-            return aba(model, data, qb, vb, tb).tolist()
+    def _classify_disturbance(self) -> str:
+        """How the RK4 paths evaluate ``self.disturbance``, remembered for this object.
 
-        ql, vl = q.tolist(), v.tolist()
-        for k in range(substeps):
-            tk = t + k * h
-            a1 = acc(ql, vl, tk)
-            q2 = [ql[i] + hh * vl[i] for i in idx]
-            v2 = [vl[i] + hh * a1[i] for i in idx]
-            a2 = acc(q2, v2, tk + hh)
-            q3 = [ql[i] + hh * v2[i] for i in idx]
-            v3 = [vl[i] + hh * a2[i] for i in idx]
-            a3 = acc(q3, v3, tk + hh)
-            q4 = [ql[i] + h * v3[i] for i in idx]
-            v4 = [vl[i] + h * a3[i] for i in idx]
-            a4 = acc(q4, v4, tk + h)
-            ql = [ql[i] + h6 * (vl[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]) for i in idx]
-            vl = [vl[i] + h6 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]) for i in idx]
-        return np.array(ql), np.array(vl)
+        ``"none"``; ``"sines"``, a :class:`Sinusoids` (on floats, ``math.sin``, in the scalar
+        path); ``"batch"``, a disturbance of this library's, evaluated at the stage times of
+        a step in one ``at_times`` call (:func:`~.disturbance.is_vectorised`); ``"call"``, any
+        other callable.  Worked out once per object assigned to ``disturbance``, as it takes
+        a microsecond for a sum, as long as the friction of a step.
+        """
+        dist = self.disturbance
+        if dist is None:
+            kind = "none"
+        elif type(dist) is Sinusoids and dist.amplitude.size == self._nv:
+            kind = "sines"
+        elif is_vectorised(dist):
+            kind = "batch"
+        else:
+            kind = "call"
+        self._d_kind, self._d_kind_for = kind, dist
+        return kind
 
     def stiffness(self, q: FloatArray) -> float:
         """Largest rate [1/s] of the friction dynamics at ``q``: ``lambda_max(M^-1 D)``.
@@ -348,6 +338,102 @@ class _RK4Workspace:
         self.c_sixth = np.full(2 * n, h / 6.0)
         self.c_two = np.full(2 * n, 2.0)
         self.v_eps = np.full(n, v_eps)
+
+
+def _compile_scalar_rk4(
+    n: int, friction: bool, kind: str
+) -> Callable[..., tuple[FloatArray, FloatArray]]:
+    """The function ``rk4(plant, q, v, tau, t, dt, substeps)`` of :func:`_scalar_rk4_source`."""
+    namespace: dict[str, Any] = {"aba": pin.aba, "tanh": math.tanh, "sin": math.sin}
+    namespace.update(nan=math.nan, np=np)
+    source = _scalar_rk4_source(n, friction, kind)
+    name = f"<rfel_pin scalar RK4: {n} joints, friction {friction}, disturbance {kind}>"
+    exec(compile(source, name, "exec"), namespace)
+    return namespace["rk4"]
+
+
+def _scalar_rk4_source(n: int, friction: bool, kind: str) -> str:
+    """Source of :meth:`Plant._advance_scalar`'s RK4 step, written out for ``n`` joints.
+
+    Why generated: on two joints the loops over the joints, the lists and a function call per
+    stage of a generic float loop cost more than the four forward dynamics; written out, the
+    step is only float arithmetic and the buffers ``aba`` needs.  The operations are those of
+    the general loop in :meth:`Plant.advance`, in the same order.  To read one, print
+    ``_scalar_rk4_source(2, True, "sines")``.
+
+    In the templates ``@`` stands for a joint: ``each`` repeats a line for every joint,
+    ``row`` lists a name for every joint.  ``friction`` adds ``F_v v + F_c tanh(v / v_eps)``;
+    ``kind`` is the disturbance (:meth:`Plant._classify_disturbance`): ``"none"``;
+    ``"sines"``, a :class:`Sinusoids` on floats with ``math.sin``; ``"batch"``, one
+    ``at_times`` call for the step's three distinct stage times ``t1, t2, t4``; ``"call"``,
+    any callable, called whenever the stage time differs from the last call's (once per
+    distinct time in a row) and copied into a buffer, so it may return one of its own.
+    """
+
+    def each(*lines: str) -> list[str]:
+        return [line.replace("@", str(i)) for line in lines for i in range(n)]
+
+    def row(name: str) -> str:
+        return ", ".join(name.replace("@", str(i)) for i in range(n))
+
+    def stage(s: int, q: str, v: str, t: str) -> list[str]:
+        """Stage ``s`` at ``(q, v)`` and time ``t``: its accelerations ``a{s}_@``."""
+        lines = []
+        if kind == "call":
+            lines += [f"if {t} != d_time:", f"    d_buf[:] = dist({t})"]
+            lines += [f"    [{row('d@')}] = d_buf.tolist()", f"    d_time = {t}"]
+        elif kind == "sines" and s != 3:  # stage 3 is at stage 2's time
+            lines += each(f"d@ = A@ * sin(W@ * {t} + P@)")
+        lines += each(f"qb[@] = {q}", f"vb[@] = {v}")
+        total = f"u@ - (fv@ * {v} + fc@ * tanh({v} / v_eps))" if friction else "u@"
+        if kind == "batch":
+            total += f" + d_{t}_@"
+        elif kind != "none":
+            total += " + d@"
+        if friction or kind != "none":
+            lines += each(f"tb[@] = {total}")
+        return [*lines, f"[{row(f'a{s}_@')}] = aba(model, data, qb, vb, tb).tolist()"]
+
+    head = [
+        "model, data = plant.model, plant.data",
+        "qb, vb, tb = plant._small_q, plant._small_v, plant._tau_total",
+        f"[{row('q@')}] = q.tolist()",
+        f"[{row('v@')}] = v.tolist()",
+        f"[{row('u@')}] = tau.tolist()",
+        "h = dt / substeps",
+        "hh, h6 = 0.5 * h, h / 6.0",
+    ]
+    if friction:
+        head += [f"[{row('fv@')}] = plant.friction_v.tolist()"]
+        head += [f"[{row('fc@')}] = plant.friction_c.tolist()", "v_eps = plant.v_eps"]
+    elif kind == "none":
+        head += each("tb[@] = u@")  # the same total torque at every stage
+    if kind != "none":
+        head += ["dist = plant.disturbance"]
+    if kind == "sines":
+        head += [f"[{row('A@')}] = dist.amplitude.tolist()"]
+        head += [f"[{row('W@')}] = dist.omega.tolist()", f"[{row('P@')}] = dist.phase.tolist()"]
+    elif kind == "batch":
+        head += ["times, rows = plant._d_times, plant._d_rows"]
+    elif kind == "call":
+        head += ["d_buf, d_time = plant._d_value, nan"]
+    loop = ["t1 = t + k * h", "t2 = t1 + hh", "t4 = t1 + h"]
+    if kind == "batch":
+        loop += ["times[0], times[1], times[2] = t1, t2, t4"]
+        loop += [f"[{row('d_t1_@')}], [{row('d_t2_@')}], [{row('d_t4_@')}] = "]
+        loop[-1] += "dist.at_times(times, rows).tolist()"
+    loop += stage(1, "q@", "v@", "t1")
+    loop += each("q2_@ = q@ + hh * v@", "v2_@ = v@ + hh * a1_@")
+    loop += stage(2, "q2_@", "v2_@", "t2")
+    loop += each("q3_@ = q@ + hh * v2_@", "v3_@ = v@ + hh * a2_@")
+    loop += stage(3, "q3_@", "v3_@", "t2")
+    loop += each("q4_@ = q@ + h * v3_@", "v4_@ = v@ + h * a3_@")
+    loop += stage(4, "q4_@", "v4_@", "t4")
+    loop += each("q@ = q@ + h6 * (v@ + 2.0 * v2_@ + 2.0 * v3_@ + v4_@)")
+    loop += each("v@ = v@ + h6 * (a1_@ + 2.0 * a2_@ + 2.0 * a3_@ + a4_@)")
+    tail = [f"return np.array([{row('q@')}]), np.array([{row('v@')}])"]
+    body = [*head, "for k in range(substeps):", *("    " + line for line in loop), *tail]
+    return "def rk4(plant, q, v, tau, t, dt, substeps):\n" + "".join(f"    {b}\n" for b in body)
 
 
 def _per_joint(name: str, value: Any, n: int, *, positive: bool = False) -> FloatArray:
