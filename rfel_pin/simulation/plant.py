@@ -203,52 +203,89 @@ class Plant:
 
         Their ``integrate`` is plain addition, so RK4 runs on the stacked state
         ``x = [q; v]`` (derivative ``[v; qdd]``) in preallocated buffers: the same arithmetic,
-        operation for operation, as the general loop, with two vector operations per stage
-        instead of four and no temporary arrays.
+        operation for operation, as the general loop.  On a 7-joint arm a numpy call costs
+        far more than its arithmetic, so the calls are few:
+
+        * each stage lives in one buffer ``[q; v; qdd]`` whose first two thirds are the state
+          and last two its derivative, so only ``qdd`` is copied in;
+        * the friction's two products are one, ``[tanh(v / v_eps); v]`` times ``[F_c; F_v]``;
+        * a disturbance of this library's (:func:`~.disturbance.is_vectorised`) is evaluated
+          at the step's three distinct stage times in one ``at_times`` call; any other
+          callable is called once per distinct stage time, as in the general loop.
         """
+        n = self._nv
         key = (dt, substeps, self.v_eps)
         w = self._rk4
         if w is None or key != self._rk4_key:
-            w = self._rk4 = _RK4Workspace(self.model.nv, dt / substeps, self.v_eps)
+            w = self._rk4 = _RK4Workspace(n, dt / substeps, self.v_eps)
             self._rk4_key = key
         h, hh = w.h, 0.5 * w.h
-        x, xs, k_sum, dx, tmp = w.x, w.xs, w.k_sum, w.dx, w.tmp
-        x_q, x_v, xs_q, xs_v = w.x_q, w.x_v, w.xs_q, w.xs_v
-        dx_v, dx_a, k_v, k_a = w.dx_v, w.dx_a, w.k_v, w.k_a
-        c_half, c_h, c_sixth, c_two, v_eps = w.c_half, w.c_h, w.c_sixth, w.c_two, w.v_eps
-        model, data, aba, total = self.model, self.data, pin.aba, self._total_torque
-        add, multiply = np.add, np.multiply
-        x_q[:] = q
-        x_v[:] = v
+        x, x_q, x_v, x_a, k1 = w.x, w.x_q, w.x_v, w.x_a, w.k1
+        xs, s_q, s_v, s_a, ks = w.xs, w.s_q, w.s_v, w.s_a, w.ks
+        k_sum, tmp = w.k_sum, w.tmp
+        c_half, c_h, c_sixth, c_two = w.c_half, w.c_h, w.c_sixth, w.c_two
+        model, data, aba = self.model, self.data, pin.aba
+        add, subtract, multiply = np.add, np.subtract, np.multiply
+        divide, tanh = np.divide, np.tanh
+        dist = self.disturbance
+        kind = self._d_kind if dist is self._d_kind_for else self._classify_disturbance()
+        batch = kind == "batch" or kind == "sines"
+        d_at = None if batch or dist is None else self._disturbance_at
+        rows, times, total = w.d_rows, w.d_times, self._tau_total
+        d1, d2, d4 = w.d1, w.d2, w.d4
+        friction = self._has_friction
+        pair, pair_t, pair_v, v_eps = w.pair, w.pair_t, w.pair_v, w.v_eps
+        coef = w.coef
+        if friction:  # read at each step: the coefficients are public arrays
+            w.coef_c[...] = self.friction_c
+            w.coef_v[...] = self.friction_v
+        elif dist is None:
+            total[...] = tau
+
+        def torque(vs: FloatArray, row: FloatArray, ts: float) -> FloatArray:
+            """``tau - f(vs) + d`` of a stage; ``d`` is ``row`` or, if ``d_at``, ``d(ts)``."""
+            if friction:
+                pair_v[...] = vs
+                divide(vs, v_eps, pair_t)
+                tanh(pair_t, pair_t)
+                multiply(pair, coef, pair)  # [F_c tanh(v / v_eps); F_v v]
+                add(pair_v, pair_t, pair_v)  # f(v) = F_v v + F_c tanh(v / v_eps)
+                subtract(tau, pair_v, total)
+                if dist is not None:
+                    add(total, row if d_at is None else d_at(ts), total)
+            elif dist is not None:
+                add(tau, row if d_at is None else d_at(ts), total)
+            return total
+
+        x_q[...] = q
+        x_v[...] = v
         for k in range(substeps):
             tk = t + k * h
-            # stage 1 at x, its derivative straight into the RK4 sum
-            k_v[:] = x_v
-            k_a[:] = aba(model, data, x_q, x_v, total(x_v, tau, tk, v_eps))
-            multiply(k_sum, c_half, tmp)
+            if batch:
+                times[0], times[1], times[2] = tk, tk + hh, tk + h
+                dist.at_times(times, rows)  # type: ignore[union-attr]
+            # stage 1 at x: x_a completes its derivative k1 = [x_v; x_a]
+            x_a[...] = aba(model, data, x_q, x_v, torque(x_v, d1, tk))
+            multiply(k1, c_half, tmp)
             add(x, tmp, xs)
             # stage 2 at x + h/2 k1
-            dx_v[:] = xs_v
-            dx_a[:] = aba(model, data, xs_q, xs_v, total(xs_v, tau, tk + hh, v_eps))
-            multiply(dx, c_two, tmp)
-            add(k_sum, tmp, k_sum)
-            multiply(dx, c_half, tmp)
+            s_a[...] = aba(model, data, s_q, s_v, torque(s_v, d2, tk + hh))
+            multiply(ks, c_two, tmp)
+            add(k1, tmp, k_sum)
+            multiply(ks, c_half, tmp)
             add(x, tmp, xs)
             # stage 3 at x + h/2 k2
-            dx_v[:] = xs_v
-            dx_a[:] = aba(model, data, xs_q, xs_v, total(xs_v, tau, tk + hh, v_eps))
-            multiply(dx, c_two, tmp)
+            s_a[...] = aba(model, data, s_q, s_v, torque(s_v, d2, tk + hh))
+            multiply(ks, c_two, tmp)
             add(k_sum, tmp, k_sum)
-            multiply(dx, c_h, tmp)
+            multiply(ks, c_h, tmp)
             add(x, tmp, xs)
             # stage 4 at x + h k3
-            dx_v[:] = xs_v
-            dx_a[:] = aba(model, data, xs_q, xs_v, total(xs_v, tau, tk + h, v_eps))
-            add(k_sum, dx, k_sum)
+            s_a[...] = aba(model, data, s_q, s_v, torque(s_v, d4, tk + h))
+            add(k_sum, ks, k_sum)
             multiply(k_sum, c_sixth, tmp)
             add(x, tmp, x)
         out = x.copy()
-        n = self.model.nv
         return out[:n], out[n:]
 
     def _advance_scalar(
@@ -321,23 +358,33 @@ class Plant:
 class _RK4Workspace:
     """Buffers and constants of :meth:`Plant._advance_vector_space` for one substep ``h``.
 
-    The constants are vectors filled with the scalar, which numpy multiplies faster than a
-    Python float and with the same result.
+    ``x`` and ``xs`` (the state and a stage's state, ``[q; v]``) are the first two thirds of
+    ``[q; v; qdd]`` buffers whose last two thirds, ``k1`` and ``ks``, are their derivatives
+    ``[v; qdd]``.  The constants are vectors filled with the scalar, which numpy multiplies
+    faster than a Python float and with the same result.
     """
 
     def __init__(self, n: int, h: float, v_eps: float) -> None:
         self.h = h
         z = np.zeros
-        self.x, self.xs, self.k_sum, self.dx, self.tmp = (z(2 * n) for _ in range(5))
-        self.x_q, self.x_v = self.x[:n], self.x[n:]
-        self.xs_q, self.xs_v = self.xs[:n], self.xs[n:]
-        self.dx_v, self.dx_a = self.dx[:n], self.dx[n:]
-        self.k_v, self.k_a = self.k_sum[:n], self.k_sum[n:]
+        whole, stage = z(3 * n), z(3 * n)
+        self.x, self.x_q, self.x_v, self.x_a = whole[: 2 * n], whole[:n], whole[n:-n], whole[-n:]
+        self.k1 = whole[n:]
+        self.xs, self.s_q, self.s_v, self.s_a = stage[: 2 * n], stage[:n], stage[n:-n], stage[-n:]
+        self.ks = stage[n:]
+        self.k_sum, self.tmp = z(2 * n), z(2 * n)
         self.c_half = np.full(2 * n, 0.5 * h)
         self.c_h = np.full(2 * n, h)
         self.c_sixth = np.full(2 * n, h / 6.0)
         self.c_two = np.full(2 * n, 2.0)
         self.v_eps = np.full(n, v_eps)
+        # friction: [tanh(v / v_eps); v] times [F_c; F_v] in one product
+        self.pair, self.coef = z(2 * n), z(2 * n)
+        self.pair_t, self.pair_v = self.pair[:n], self.pair[n:]
+        self.coef_c, self.coef_v = self.coef[:n], self.coef[n:]
+        # d at the step's stage times t, t + h/2, t + h (a vectorised disturbance)
+        self.d_times, self.d_rows = z(3), z((3, n))
+        self.d1, self.d2, self.d4 = self.d_rows
 
 
 def _compile_scalar_rk4(
