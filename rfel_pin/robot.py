@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _validation as check
+from ._fast_numpy import concatenate
 from ._validation import FloatArray
 from .exceptions import FrameNotFound, InvalidInput
 
@@ -111,15 +112,26 @@ class Robot:
         self._model_no_gravity = model.copy()
         self._model_no_gravity.gravity = pin.Motion.Zero()
         # what slotine_li_regressor reads on every call, in one attribute
+        # above a few joints, [q; v; v_r; a_r] stacked: one product H x gives [u; d] (the
+        # polarized velocities of slotine_li_regressor) and one dot x . x checks all four
+        nq, nv = self._nq, self._nv
+        polarize = 0.5 * np.hstack([np.zeros((nv, nq)), np.eye(nv), np.eye(nv), np.zeros((nv, nv))])
+        polarize = np.vstack([polarize, polarize])
+        polarize[nv:, nq + nv : nq + 2 * nv] *= -1.0
+        ud = np.zeros(2 * nv)
         self._sl_workspace = (
             self._model_no_gravity,
             self._zero_v,
-            self._half_v,
             self._u,
             self._d,
             self._q_shape,
             self._v_shape,
             self._nv <= _SCALAR_MAX_DOF,
+            np.zeros(nq + 3 * nv),
+            polarize,
+            ud,
+            ud[:nv],
+            ud[nv:],
         )
 
     # ------------------------------------------------------------------ sizes and limits
@@ -342,7 +354,7 @@ class Robot:
         """
         # Fast path for float64 ndarrays of the right shapes; any doubt goes to the precise
         # checks, which name the culprit.  This method is on the controllers' hot path.
-        model0, zero, half, u, d, q_shape, v_shape, small = self._sl_workspace
+        model0, zero, u, d, q_shape, v_shape, small, x, polarize, ud, u_x, d_x = self._sl_workspace
         if not (
             type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
             and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
@@ -350,17 +362,26 @@ class Robot:
             and v.shape == v_r.shape == a_r.shape == v_shape
         ):
             q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
-        if small:
-            _polarize_floats(v, v_r, u, d)
-        else:  # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2
-            np.add(v, v_r, u)
-            np.multiply(u, half, u)
-            np.subtract(u, v_r, d)
-        # A NaN or infinity in v or v_r reaches d, one in a_r or d the dot product and one in
-        # q the sum, so this one test covers all four inputs.  It may also trip on a mere
-        # overflow, hence the precise re-check (which raises, or lets the computation go on).
-        if not math.isfinite(sum(q.tolist()) + a_r.dot(d)):
+        # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2.  A NaN or infinity in v or v_r
+        # reaches d, so a finite sum of q, a_r and d covers all four inputs.  It may also trip
+        # on a mere overflow, hence the precise re-check (which raises, or lets it go on).
+        if small:  # on Python floats: for a few joints numpy calls cost more than this
+            vl, wl = v.tolist(), v_r.tolist()
+            check_sum = sum(q.tolist()) + sum(a_r.tolist())
+            for i in range(len(vl)):
+                ui = (vl[i] + wl[i]) * 0.5
+                di = ui - wl[i]
+                u[i] = ui
+                d[i] = di
+                check_sum += di
+        else:  # x = [q; v; v_r; a_r]: x . x is the check, then [u; d] = H x
+            concatenate((q, v, v_r, a_r), out=x)
+            check_sum = x.dot(x)
+        if not math.isfinite(check_sum):
             self._checked_slotine_li_inputs(q, v, v_r, a_r)
+        if not small:
+            polarize.dot(x, ud)
+            u, d = u_x, d_x
         data = self.data
         y = _regressor(self.model, data, q, u, a_r)  # a fresh array: ours to modify
         np.subtract(y, _regressor(model0, data, q, d, zero), y)

@@ -24,7 +24,7 @@ class AdaptiveFEL(SlotineLiController):
 
     def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
         y = self._regress(q)  # fills e, s, v_r, a_r, tau_pd = K_D s
-        np.dot(y, self.theta_hat, self.tau_nn)
+        y.dot(self.theta_hat, self.tau_nn)
         np.add(self.tau_pd, self.tau_nn, self.tau)
         if not self.saturated:
             self._adapt_theta(y)

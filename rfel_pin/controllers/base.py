@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as check
+from .._fast_numpy import concatenate
 from .._validation import FloatArray
 from ..exceptions import ControllerDiverged
 from ..robot import Robot
@@ -88,7 +89,7 @@ class Setting:
 
 def _stacked_square_sum(stack: FloatArray, *arrays: FloatArray) -> float:
     """``sum x^2`` over the concatenated ``arrays`` (written into ``stack``)."""
-    np.concatenate(arrays, out=stack)
+    concatenate(arrays, out=stack)
     return float(stack.dot(stack))
 
 

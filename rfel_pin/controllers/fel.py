@@ -71,7 +71,7 @@ class FEL(PDTerm, LearningController):
             y = self.basis.classic(q_d, v_d, a_d)
         else:
             y = self.basis.classic(q, v, a_d)
-        np.dot(y, self.theta_hat, self.tau_nn)
+        y.dot(self.theta_hat, self.tau_nn)
         np.add(tau_pd, self.tau_nn, self.tau)
         self.s[:] = self.e_dot
         if not self.saturated:

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as check
+from .._fast_numpy import concatenate
 from .._validation import FloatArray
 from ..bases import Basis, PinocchioBasis, make_basis
 from ..exceptions import InvalidGain, InvalidInput
@@ -100,7 +101,7 @@ class LearningController(Controller):
     def _learn(self, y: FloatArray, x: FloatArray, rate: FloatArray | float, leak: float) -> None:
         """Euler step ``theta_hat += dt rate (Y^T x - leak (theta_hat - theta0))``, in place."""
         g = self._grad
-        np.dot(y.T, x, g)
+        y.T.dot(x, g)
         if leak:
             g -= leak * (self.theta_hat - self.theta0)
         key: tuple[float, float | None]
@@ -293,7 +294,7 @@ class SlotineLiController(LearningController):
         """Stack the inputs into ``x``; returns ``x . x`` (finite iff every input is)."""
         x = self._X
         if self._vector_space:
-            np.concatenate((q, v, q_d, v_d, a_d), out=x)
+            concatenate((q, v, q_d, v_d, a_d), out=x)  # ndarrays: checked or internal
             return x.dot(x)
         n = self._nv
         x[n : 2 * n] = v
@@ -330,7 +331,7 @@ class SlotineLiController(LearningController):
     def _regress(self, q: FloatArray) -> FloatArray:
         """Fill the signals from ``A x`` and return ``Y_SL`` at them."""
         plan = self._current_plan()
-        np.dot(plan.A, self._X, self._head)
+        plan.A.dot(self._X, self._head)
         return plan.regressor(q, *plan.arguments)
 
     def _adapt_theta(self, y: FloatArray) -> None:
@@ -338,7 +339,7 @@ class SlotineLiController(LearningController):
         ((20), (30); the leak is off by default), from the plan's ``dt Gamma s``."""
         plan, theta, g = self._plan, self.theta_hat, self._grad
         assert plan is not None
-        np.dot(self.sg, y, g)  # dt Gamma Y^T s (dt Y^T s for a matrix Gamma)
+        self.sg.dot(y, g)  # dt Gamma Y^T s (dt Y^T s for a matrix Gamma)
         if plan.leak:  # - dt sigma_theta (theta_hat - theta0), before theta_hat moves
             tmp = self._theta_tmp
             np.subtract(theta, self.theta0, tmp)

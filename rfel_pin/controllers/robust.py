@@ -181,10 +181,10 @@ class RobustFEL(SlotineLiController):
             self._cap = self.boundary_cap(q)
         x, head, ee, ls, tau_nn, coef, torques, tau_tau_r, sg, g = self._step_views
         plan = self._current_plan()
-        np.dot(plan.A, x, head)  # e, edot, s, v_r, a_r, L^T s, tau_pd = K_D s, P s, ...
+        plan.A.dot(x, head)  # e, edot, s, v_r, a_r, L^T s, tau_pd = K_D s, P s, ...
         y = plan.regressor(q, *plan.arguments)
         a_hat, theta = self.a_hat, self.theta_hat
-        np.dot(y, theta, tau_nn)
+        y.dot(theta, tau_nn)
 
         # bound estimate (15) and robust term (19) in the P-norm, on floats:
         # ||ebar|| of the stacked [e; edot], rho_hat = Y_rho^T a_hat, ||s||_P = ||L^T s||
@@ -202,12 +202,12 @@ class RobustFEL(SlotineLiController):
         # tau_r = k P s, tau = tau_pd + tau_nn + tau_r: one product [tau; tau_r] = C W
         # over the stacked W = [tau_pd; P s; tau_nn], with k in C's middle column
         coef[0, 1] = coef[1, 1] = rho / ns if rho * ns > phi else rho * rho / phi
-        np.dot(coef, torques, tau_tau_r)
+        coef.dot(torques, tau_tau_r)
 
         # learning laws (20), (28) and the boundary layer, explicit Euler over dt
         if not self.saturated:
             if plan.simple:  # theta_hat += Y^T (dt Gamma s) (see _adapt_theta)
-                np.dot(sg, y, g)
+                sg.dot(y, g)
                 np.add(theta, g, theta)
             else:
                 self._adapt_theta(y)

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as check
+from .._fast_numpy import concatenate as concatenate_ndarrays
 from .._validation import FloatArray
 from ..bases import Basis, ColumnSubset, PinocchioBasis, Table1Basis
 from ..controllers.base import Controller
@@ -27,9 +28,6 @@ from .scenario import Scenario, check_seed
 #: ``|v|`` [rad/s] or ``|tau|`` [N m] beyond which a run counts as diverged.
 DIVERGENCE_LIMIT = 1e4
 
-#: ``np.concatenate`` without its ``__array_function__`` dispatch (NEP 18), which costs a
-#: third of a small concatenate; the simulation loop passes it ndarrays only.
-_concatenate = getattr(np.concatenate, "_implementation", np.concatenate)
 
 #: Up to this many joints :func:`simulate` tests the torque against its limits on Python
 #: floats before clipping it with numpy, which it skips when no joint is beyond its limit
@@ -172,7 +170,7 @@ def simulate(
         low, clipped = np.negative(limit), np.zeros(robot.nv)
         if robot.nv <= _FLOAT_CLIP_MAX_DOF:
             highs = limit.tolist()
-    concatenate = _concatenate
+    concatenate = concatenate_ndarrays
     tails, states, desired_rows = rec.tails, rec.states, rec.desired_rows
     scratch_tqv = states[rec.scratch]  # tau, q, v of the steps not recorded
     add_t, add_rho, add_phi, add_weight, add_lyap = (rec.scalars[s].append for s in rec.SCALARS)
