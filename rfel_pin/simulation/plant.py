@@ -106,6 +106,16 @@ class Plant:
         # object: worked out again only when plant.disturbance is reassigned
         self._d_kind = "none"
         self._d_kind_for: Disturbance | None = None
+        # (disturbance, compiled scalar step) of the last _advance_scalar: advance calls the
+        # step straight away while plant.disturbance is that object
+        self._scalar_step: tuple[Disturbance | None, Callable[..., Any]] | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickling and ``copy.deepcopy`` leave out the compiled scalar step (a function
+        made at run time, which pickle cannot name); the next :meth:`advance` finds it."""
+        state = self.__dict__.copy()
+        state["_scalar_step"] = None
+        return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """Unpickling and ``copy.deepcopy``: the RK4 workspace (views of its buffers) is
@@ -175,6 +185,9 @@ class Plant:
         self._d_time = math.nan  # d(t) may have changed since the last call
         if self._vector_space:
             if self._nv <= _SCALAR_MAX_DOF:
+                step = self._scalar_step
+                if step is not None and step[0] is self.disturbance:
+                    return step[1](self, q, v, tau, t, dt, substeps)
                 return self._advance_scalar(q, v, tau, t, dt, substeps)
             return self._advance_vector_space(q, v, tau, t, dt, substeps)
         h = dt / substeps
@@ -307,6 +320,7 @@ class Plant:
         kernel = _SCALAR_KERNELS.get(key)
         if kernel is None:
             kernel = _SCALAR_KERNELS[key] = _compile_scalar_rk4(*key)
+        self._scalar_step = (dist, kernel)
         return kernel(self, q, v, tau, t, dt, substeps)
 
     def _classify_disturbance(self) -> str:
@@ -478,7 +492,8 @@ def _scalar_rk4_source(n: int, friction: bool, kind: str) -> str:
     loop += stage(4, "q4_@", "v4_@", "t4")
     loop += each("q@ = q@ + h6 * (v@ + 2.0 * v2_@ + 2.0 * v3_@ + v4_@)")
     loop += each("v@ = v@ + h6 * (a1_@ + 2.0 * a2_@ + 2.0 * a3_@ + a4_@)")
-    tail = [f"return np.array([{row('q@')}]), np.array([{row('v@')}])"]
+    # into the buffers and copied: cheaper than np.array of a list
+    tail = [*each("qb[@] = q@", "vb[@] = v@"), "return qb.copy(), vb.copy()"]
     body = [*head, "for k in range(substeps):", *("    " + line for line in loop), *tail]
     return "def rk4(plant, q, v, tau, t, dt, substeps):\n" + "".join(f"    {b}\n" for b in body)
 
