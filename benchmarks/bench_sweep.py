@@ -42,6 +42,11 @@ def _same(a: SweepResult, b: SweepResult) -> bool:
     )
 
 
+def _warm_here() -> None:
+    """Load the robot and fit the circle in this process (what a worker's first trial does)."""
+    sweep(ROBOT, CONTROLLER, trials=1, duration=0.01, backend="serial")
+
+
 def run(backend: str, workers: int, *, trials: int, duration: float) -> dict[str, Any]:
     """Warm the workers, then time the sweep; returns wall time, throughput and the result."""
     kwargs: dict[str, Any] = {
@@ -64,6 +69,11 @@ def run(backend: str, workers: int, *, trials: int, duration: float) -> dict[str
             dashboard_address=None,
         )
         kwargs["scheduler"] = warm["scheduler"] = cluster.scheduler_address
+        # warm every worker, not just those the warm-up tasks happen to land on
+        from dask.distributed import Client
+
+        with Client(cluster) as client:
+            client.run(_warm_here)
     else:
         kwargs["n_jobs"] = warm["n_jobs"] = workers
     try:
