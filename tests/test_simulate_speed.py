@@ -356,6 +356,6 @@ def test_quick_divergence_test_never_passes_a_diverged_signal() -> None:
         n = int(rng.integers(1, 12))
         tqv = rng.normal(size=3 * n) * rng.uniform(0.5, 2.0, size=3 * n)
         tqv *= DIVERGENCE_LIMIT / np.sqrt(tqv.dot(tqv)) * (1.0 + rng.uniform(-3e-9, 3e-9))
-        if tqv.dot(tqv) < simulate_module._STATE_LIMIT2:
+        if tqv.dot(tqv) < simulate_module._state_limit2():
             for part in (tqv[:n], tqv[n : 2 * n], tqv[2 * n :]):
                 assert part.dot(part) < limit2

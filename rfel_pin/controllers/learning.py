@@ -293,15 +293,26 @@ class SlotineLiController(LearningController):
     ) -> float:
         """Stack the inputs into ``x``; returns ``x . x`` (finite iff every input is)."""
         x = self._X
+        if self._vector_space:  # _stack inlined: this is Controller.step's path
+            concatenate((q, v, q_d, v_d, a_d), out=x)
+            return x.dot(x)
+        self._stack(q, v, q_d, v_d, a_d)
+        return float(x.dot(x)) + sum(q.tolist())
+
+    def _stack(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
+    ) -> FloatArray:
+        """Write ``x = [q; v; q_d; v_d; a_d]`` (``[0; v; q_d (-) q; v_d; a_d]``) and return it."""
+        x = self._X
         if self._vector_space:
             concatenate((q, v, q_d, v_d, a_d), out=x)  # ndarrays: checked or internal
-            return x.dot(x)
+            return x
         n = self._nv
         x[n : 2 * n] = v
         x[2 * n : 3 * n] = pin.difference(self.model, q, q_d)
         x[3 * n : 4 * n] = v_d
         x[4 * n :] = a_d
-        return float(x.dot(x)) + sum(q.tolist())
+        return x
 
     def _compute(
         self,
@@ -312,7 +323,7 @@ class SlotineLiController(LearningController):
         v_d: FloatArray,
         a_d: FloatArray,
     ) -> FloatArray:
-        self._load(q, v, q_d, v_d, a_d)
+        self._stack(q, v, q_d, v_d, a_d)  # unchecked: the simulator's path
         return self._compute_loaded(t, q)
 
     def _current_plan(self) -> _Plan:

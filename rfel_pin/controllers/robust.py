@@ -212,10 +212,14 @@ class RobustFEL(SlotineLiController):
             else:
                 self._adapt_theta(y)
             # a_hat += dt (gamma ||s||_P y_rho - sigma a_hat), then a_hat >= 0, on floats
+            # (x if not x < 0 else 0 is max(x, 0.0), NaN kept, without the builtin's call)
             dt, gn, sigma = self._dt, self.gamma * ns, self.sigma
-            a_hat[0] = max(a0 + dt * (gn - sigma * a0), 0.0)
-            a_hat[1] = max(a1 + dt * (gn * eb - sigma * a1), 0.0)
-            a_hat[2] = max(a2 + dt * (gn * eb2 - sigma * a2), 0.0)
+            x0 = a0 + dt * (gn - sigma * a0)
+            x1 = a1 + dt * (gn * eb - sigma * a1)
+            x2 = a2 + dt * (gn * eb2 - sigma * a2)
+            a_hat[0] = x0 if not x0 < 0.0 else 0.0
+            a_hat[1] = x1 if not x1 < 0.0 else 0.0
+            a_hat[2] = x2 if not x2 < 0.0 else 0.0
         self.Phi *= self._decay
         self.steps += 1
         return self.tau

@@ -34,12 +34,15 @@ DIVERGENCE_LIMIT = 1e4
 #: (the test costs about what the clipping does at ~25 joints).
 _FLOAT_CLIP_MAX_DOF = 16
 
-#: Squared norm of ``(tau, q, v)`` below which :func:`simulate` skips :func:`_diverged`'s test
-#: of each signal: the divergence test is ``|x|^2 < DIVERGENCE_LIMIT^2`` on ``v``, ``tau`` and
-#: ``q`` separately, and their sum of squares, taken in one dot product, bounds each of them.
-#: A hair below the limit, so that the rounding of that one longer sum cannot let a signal
-#: at the limit through: a step passes the quick test only if it passes the precise one.
-_STATE_LIMIT2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT * (1.0 - 1e-9)
+
+def _state_limit2() -> float:
+    """Squared norm of ``(tau, q, v)`` below which :func:`simulate` skips :func:`_diverged`'s
+    test of each signal: the divergence test is ``|x|^2 < DIVERGENCE_LIMIT^2`` on ``v``,
+    ``tau`` and ``q`` separately, and their sum of squares, taken in one dot product, bounds
+    each of them.  A hair below the limit, so that the rounding of that one longer sum cannot
+    let a signal at the limit through: a step passes the quick test only if it passes the
+    precise one.  Read from :data:`DIVERGENCE_LIMIT` at the start of each run."""
+    return DIVERGENCE_LIMIT * DIVERGENCE_LIMIT * (1.0 - 1e-9)
 
 
 def simulate(
@@ -171,6 +174,7 @@ def simulate(
         if robot.nv <= _FLOAT_CLIP_MAX_DOF:
             highs = limit.tolist()
     concatenate = concatenate_ndarrays
+    state_limit2 = _state_limit2()
     tails, states, desired_rows = rec.tails, rec.states, rec.desired_rows
     scratch_tqv = states[rec.scratch]  # tau, q, v of the steps not recorded
     add_t, add_rho, add_phi, add_weight, add_lyap = (rec.scalars[s].append for s in rec.SCALARS)
@@ -240,7 +244,7 @@ def simulate(
             else:
                 concatenate((tau, q, v), out=scratch_tqv)
                 tqv = scratch_tqv
-            state_ok = tqv.dot(tqv) < _STATE_LIMIT2  # one sum of squares of tau, q and v
+            state_ok = tqv.dot(tqv) < state_limit2  # one sum of squares of tau, q and v
             if not state_ok or k % 64 == 0:
                 bad = _diverged(q, v, tau, controller, k, state_ok)
                 if bad is not None:
@@ -364,7 +368,7 @@ def _diverged(
     """``(quantity, joint)`` when the state, torque or (every 64 steps) an estimate diverged.
 
     ``state_ok``: the caller knows ``|v|, |tau|, |q| < DIVERGENCE_LIMIT`` (it checked the sum
-    of squares against ``_STATE_LIMIT2``) and wants the estimate test only.
+    of squares against ``_state_limit2()``) and wants the estimate test only.
     """
     limit2 = DIVERGENCE_LIMIT * DIVERGENCE_LIMIT
     if not state_ok and not v.dot(v) + tau.dot(tau) + q.dot(q) < limit2:  # NaN fails it
