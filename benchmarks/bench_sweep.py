@@ -47,8 +47,11 @@ def _warm_here() -> None:
     sweep(ROBOT, CONTROLLER, trials=1, duration=0.01, backend="serial")
 
 
-def run(backend: str, workers: int, *, trials: int, duration: float) -> dict[str, Any]:
-    """Warm the workers, then time the sweep; returns wall time, throughput and the result."""
+def run(
+    backend: str, workers: int, *, trials: int, duration: float, repeat: int = 3
+) -> dict[str, Any]:
+    """Warm the workers, then time the sweep ``repeat`` times on them; returns the best wall
+    time, the throughput and the result."""
     kwargs: dict[str, Any] = {
         "trials": trials,
         "monte_carlo": MonteCarlo(),
@@ -78,9 +81,11 @@ def run(backend: str, workers: int, *, trials: int, duration: float) -> dict[str
         kwargs["n_jobs"] = warm["n_jobs"] = workers
     try:
         sweep(ROBOT, CONTROLLER, **warm)
-        t0 = time.perf_counter()
-        res = sweep(ROBOT, CONTROLLER, **kwargs)
-        wall = time.perf_counter() - t0
+        wall = math.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            res = sweep(ROBOT, CONTROLLER, **kwargs)
+            wall = min(wall, time.perf_counter() - t0)
     finally:
         if cluster is not None:
             cluster.close()
@@ -95,13 +100,16 @@ def run(backend: str, workers: int, *, trials: int, duration: float) -> dict[str
     }
 
 
-def bench(backends: Sequence[str], *, trials: int, duration: float) -> list[dict[str, Any]]:
-    """1 and 2 workers on each backend; the 2-worker rows carry the speed-up."""
+def bench(
+    backends: Sequence[str], *, trials: int, duration: float, repeat: int = 3
+) -> list[dict[str, Any]]:
+    """1 and 2 workers on each backend (best of ``repeat`` sweeps each); the 2-worker rows
+    carry the speed-up."""
     rows: list[dict[str, Any]] = []
     reference: SweepResult | None = None
     for backend in backends:
-        one = run(backend, 1, trials=trials, duration=duration)
-        two = run(backend, 2, trials=trials, duration=duration)
+        one = run(backend, 1, trials=trials, duration=duration, repeat=repeat)
+        two = run(backend, 2, trials=trials, duration=duration, repeat=repeat)
         reference = reference or one["result"]
         for r in (one, two):
             r["same_rows"] = _same(reference, r["result"])

@@ -37,7 +37,7 @@ TARGETS = (
     ("RobustFEL.step / 2 bare regressor calls", "twolink", 6.0, "<="),
     ("real-time factor of simulate(), RobustFEL", "twolink", 40.0, ">="),
     ("real-time factor of simulate(), RobustFEL", "panda", 15.0, ">="),
-    ("sweep throughput, 2 workers / 1 worker (best backend)", "twolink", 1.8, ">="),
+    ("sweep throughput, 2 workers / fastest 1 worker", "twolink", 1.8, ">="),
 )
 
 
@@ -134,15 +134,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         say("sweep ...")
         sw_trials = 8 if args.quick else args.sweep_trials
         sw_dur = 1.0 if args.quick else args.sweep_duration
-        sw = bench_sweep.bench(["joblib", "dask"], trials=sw_trials, duration=sw_dur)
-        best = max(r.get("speedup", 0.0) for r in sw)
-        measured[("sweep throughput, 2 workers / 1 worker (best backend)", "twolink")] = best
+        sw = bench_sweep.bench(["joblib", "dask"], trials=sw_trials, duration=sw_dur, repeat=repeat)
+        # against the fastest single worker of either backend, so that a backend's own
+        # overhead on one worker cannot inflate its ratio
+        fastest = {w: max(r["trials_per_s"] for r in sw if r["workers"] == w) for w in (1, 2)}
+        measured[("sweep throughput, 2 workers / fastest 1 worker", "twolink")] = (
+            fastest[2] / fastest[1]
+        )
         sections.append(
             "## 4. Sweep throughput: 2 workers against 1\n\n"
             f"{sw_trials} seeded Monte-Carlo trials (payload 0-2 kg, friction +-50 %, "
             f"disturbance x0-3, initial offset up to 0.02 rad) of RobustFEL on the paper's "
-            f"two-link scenario, {sw_dur:g} s each; workers started and warmed before timing. "
-            "The rows of every run equal the first run's (seeds from `SeedSequence`).\n\n"
+            f"two-link scenario, {sw_dur:g} s each; workers started and warmed before timing "
+            f"(every Dask worker through `client.run`), best of {repeat} sweeps. The rows of "
+            "every run equal the first run's (seeds from `SeedSequence`). The target row divides "
+            "the faster 2-worker throughput by the faster 1-worker throughput (joblib's one "
+            "worker runs in the calling process; Dask's pays its scheduler round trips).\n\n"
             + bench_sweep.markdown(sw, trials=sw_trials, duration=sw_dur)
         )
 
