@@ -329,14 +329,12 @@ class SlotineLiController(LearningController):
     def _current_plan(self) -> _Plan:
         """The plan, rebuilt if a gain, the basis or the basis's ``v_eps`` changed."""
         plan, basis = self._plan, self.basis
-        stale = (
+        if (
             plan is None
             or plan.basis is not basis
-            or (plan.polarized and getattr(basis, "v_eps", None) != plan.v_eps)  # public
-        )
-        if stale:
+            or (plan.polarized and basis.v_eps != plan.v_eps)  # type: ignore[attr-defined]
+        ):
             plan = self._plan = self._make_plan()
-        assert plan is not None
         return plan
 
     def _regress(self, q: FloatArray) -> FloatArray:
