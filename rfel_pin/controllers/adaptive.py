@@ -22,7 +22,8 @@ class AdaptiveFEL(SlotineLiController):
 
     name = "adaptive_fel"
 
-    def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
+    def _compute_loaded(self, t: float) -> FloatArray:
+        q = self._q_in
         y = self._regress(q)  # fills e, s, v_r, a_r, tau_pd = K_D s
         y.dot(self.theta_hat, self.tau_nn)
         np.add(self.tau_pd, self.tau_nn, self.tau)

@@ -93,6 +93,16 @@ def _stacked_square_sum(stack: FloatArray, *arrays: FloatArray) -> float:
     return float(stack.dot(stack))
 
 
+def _plain_vectors(ctrl: Controller, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> bool:
+    """Whether the five inputs of a step are float64 ndarrays of the controller's shapes."""
+    return bool(
+        type(q) is type(v) is type(q_d) is type(v_d) is type(a_d) is _ndarray
+        and q.dtype is v.dtype is q_d.dtype is v_d.dtype is a_d.dtype is _F64
+        and q.shape == q_d.shape == ctrl._q_shape
+        and v.shape == v_d.shape == a_d.shape == ctrl._v_shape
+    )
+
+
 def apply_gain(matrix: FloatArray, diag: FloatArray | None, x: FloatArray, out: FloatArray) -> None:
     """``out = matrix @ x``, as ``diag * x`` when the matrix is diagonal (same numbers)."""
     if diag is None:
@@ -235,18 +245,12 @@ class Controller(ABC):
                 learning update is caught at the next call.  Call :meth:`reset` before
                 using the controller again.
         """
-        # Fast path: float64 ndarrays of the right shapes whose sum (or sum of squares) is
-        # finite, computed while loading them (_load): a NaN or an infinity anywhere makes it
-        # non-finite.  Anything else, or a mere overflow, goes through the precise checks,
-        # which name the culprit or convert (lists, other dtypes), and is loaded again.
-        q_shape, v_shape = self._q_shape, self._v_shape
-        if not (
-            type(q) is type(v) is type(q_d) is type(v_d) is type(a_d) is _ndarray
-            and q.dtype is v.dtype is q_d.dtype is v_d.dtype is a_d.dtype is _F64
-            and q.shape == q_d.shape == q_shape
-            and v.shape == v_d.shape == a_d.shape == v_shape
-            and math.isfinite(self._load(q, v, q_d, v_d, a_d))
-        ):
+        # Fast path: _load takes float64 ndarrays of the right shapes and returns a number
+        # that is finite iff all of them are (a NaN or an infinity anywhere makes it NaN or
+        # infinite).  Anything else (wrong shapes, lists, other dtypes, a non-finite value, a
+        # mere overflow) goes through the precise checks, which name the culprit or convert,
+        # and is loaded again.
+        if not math.isfinite(self._load(q, v, q_d, v_d, a_d)):
             nq, nv = self._nq, self._nv
             q, v = check.vector("q", q, nq), check.vector("v", v, nv)
             q_d, v_d = check.vector("q_d", q_d, nq), check.vector("v_d", v_d, nv)
@@ -259,7 +263,7 @@ class Controller(ABC):
                 raise check.InvalidInput(f"t must be a number of seconds; got {t!r}") from exc
             if not math.isfinite(t):
                 raise check.NonFiniteInput(f"t must be finite; got {t}")
-        tau = self._compute_loaded(t, q)
+        tau = self._compute_loaded(t)
         if not math.isfinite(tau.dot(tau)):  # NaN, infinity or overflow anywhere in tau
             raise self._divergence(t, tau)
         return tau.copy()
@@ -396,15 +400,16 @@ class Controller(ABC):
     ) -> FloatArray:
         """Unchecked step: returns ``self.tau`` (a buffer reused by the next call)."""
 
-    def _load(
-        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
-    ) -> float:
-        """Take a step's inputs for :meth:`_compute_loaded`; returns a number that is finite
-        when all of them are (their sum, or for many joints their sum of squares).
+    def _load(self, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> float:
+        """Take a step's inputs for :meth:`_compute_loaded`: float64 ndarrays of the right
+        shapes; returns a number that is finite iff all of them are (their sum, or for many
+        joints their sum of squares), or NaN for inputs of another kind or shape.
 
         Subclasses that stack the inputs into a buffer of their own override this (and
         :meth:`_compute_loaded`) so that :meth:`step` checks and stacks in one pass.
         """
+        if not _plain_vectors(self, q, v, q_d, v_d, a_d):
+            return math.nan
         self._loaded = (q, v, q_d, v_d, a_d)
         stack = self._check_stack
         if stack is None:
@@ -417,8 +422,8 @@ class Controller(ABC):
             )
         return _stacked_square_sum(stack, q, v, q_d, v_d, a_d)
 
-    def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
-        """:meth:`_compute` on the inputs of the last :meth:`_load` (``q`` is the loaded one)."""
+    def _compute_loaded(self, t: float) -> FloatArray:
+        """:meth:`_compute` on the inputs of the last :meth:`_load`."""
         return self._compute(t, *self._loaded)
 
     def _errors(self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray) -> None:

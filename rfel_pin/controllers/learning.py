@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -14,7 +15,7 @@ from .._validation import FloatArray
 from ..bases import Basis, PinocchioBasis, make_basis
 from ..exceptions import InvalidGain, InvalidInput
 from ..robot import Robot
-from .base import Controller, GainMatrix, Setting
+from .base import Controller, GainMatrix, Setting, _plain_vectors
 from .defaults import RobotScales, default_adaptation_gain, robot_scales
 
 
@@ -203,6 +204,7 @@ class SlotineLiController(LearningController):
         )
         self._X = np.zeros(5 * n)  # the stacked inputs x
         self._vector_space = robot.nq == n  # e = q_d - q (else pin.difference)
+        self._q_in = np.zeros(robot.nq)  # the step's q (see _stack and _views)
         self._Z = np.zeros(len(self._BLOCKS) * n)  # the signals, see _BLOCKS
         self._theta_tmp = np.zeros(self.basis.p)
         self._plan: _Plan | None = None
@@ -214,6 +216,8 @@ class SlotineLiController(LearningController):
         for i, name in enumerate(blocks):
             setattr(self, name, z[i * n : (i + 1) * n])
         self._ee = z[: 2 * n]  # [e; edot]
+        if self._vector_space:  # the step's q is x's first block
+            self._q_in = self._X[:n]
         self._head = z[: self._FILLED * n]  # what A x fills
         if "tau" in blocks:  # RobustFEL: [tau_pd; P s; tau_nn] then [tau; tau_r]
             first = blocks.index("tau_pd") * n
@@ -288,26 +292,40 @@ class SlotineLiController(LearningController):
         )
 
     # ------------------------------------------------------------------ one step
-    def _load(
-        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
-    ) -> float:
-        """Stack the inputs into ``x``; returns ``x . x`` (finite iff every input is)."""
-        x = self._X
+    def _load(self, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> float:
+        """Stack the inputs into ``x``; returns ``x . x`` (finite iff every input is), or NaN
+        for inputs of the wrong lengths or of a kind ``x`` cannot take.
+
+        ``x`` is float64, so for revolute and prismatic joints the lengths are all there is to
+        check: ``concatenate`` into ``x`` refuses arrays of another number of dimensions or of
+        a type that does not convert to float (a ``TypeError`` or ``ValueError``, sent to the
+        precise checks); what it converts (lists, integers) :func:`check.vector` would too.
+        """
+        x, nq, nv = self._X, self._nq, self._nv
         if self._vector_space:  # _stack inlined: this is Controller.step's path
-            concatenate((q, v, q_d, v_d, a_d), out=x)
+            try:
+                if not (len(q) == len(q_d) == nq and len(v) == len(v_d) == len(a_d) == nv):
+                    return math.nan
+                concatenate((q, v, q_d, v_d, a_d), out=x)
+            except (TypeError, ValueError):
+                return math.nan
             return x.dot(x)
+        if not _plain_vectors(self, q, v, q_d, v_d, a_d):
+            return math.nan
         self._stack(q, v, q_d, v_d, a_d)
         return float(x.dot(x)) + sum(q.tolist())
 
     def _stack(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
     ) -> FloatArray:
-        """Write ``x = [q; v; q_d; v_d; a_d]`` (``[0; v; q_d (-) q; v_d; a_d]``) and return it."""
+        """Write ``x = [q; v; q_d; v_d; a_d]`` (``[0; v; q_d (-) q; v_d; a_d]``) and return it;
+        the step's ``q`` is then ``x``'s view (or, for ``nq != nv``, ``q`` itself)."""
         x = self._X
         if self._vector_space:
             concatenate((q, v, q_d, v_d, a_d), out=x)  # ndarrays: checked or internal
             return x
         n = self._nv
+        self._q_in = q
         x[n : 2 * n] = v
         x[2 * n : 3 * n] = pin.difference(self.model, q, q_d)
         x[3 * n : 4 * n] = v_d
@@ -324,7 +342,7 @@ class SlotineLiController(LearningController):
         a_d: FloatArray,
     ) -> FloatArray:
         self._stack(q, v, q_d, v_d, a_d)  # unchecked: the simulator's path
-        return self._compute_loaded(t, q)
+        return self._compute_loaded(t)
 
     def _current_plan(self) -> _Plan:
         """The plan, rebuilt if a gain, the basis or the basis's ``v_eps`` changed."""

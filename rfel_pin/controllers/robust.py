@@ -176,7 +176,8 @@ class RobustFEL(SlotineLiController):
             self._grad,
         )
 
-    def _compute_loaded(self, t: float, q: FloatArray) -> FloatArray:
+    def _compute_loaded(self, t: float) -> FloatArray:
+        q = self._q_in
         if self._cap is None:
             self._cap = self.boundary_cap(q)
         x, head, ee, ls, tau_nn, coef, torques, tau_tau_r, sg, g = self._step_views
