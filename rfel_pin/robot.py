@@ -32,6 +32,7 @@ COULOMB_SMOOTHING = 0.01
 _F64 = np.dtype(np.float64)
 _ndarray = np.ndarray
 _regressor = pin.computeJointTorqueRegressor
+_subtract = np.subtract
 
 
 def smooth_sign(v: FloatArray, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
@@ -127,11 +128,19 @@ class Robot:
             self._q_shape,
             self._v_shape,
             self._nv <= _SCALAR_MAX_DOF,
-            np.zeros(nq + 3 * nv),
+        )
+        x = np.zeros(nq + 3 * nv)
+        self._sl_stacked = (
+            x,
             polarize,
             ud,
+            x[:nq],
+            x[nq : nq + nv],
+            x[nq + 2 * nv :],
             ud[:nv],
             ud[nv:],
+            nq,
+            nv,
         )
 
     # ------------------------------------------------------------------ sizes and limits
@@ -354,18 +363,19 @@ class Robot:
         """
         # Fast path for float64 ndarrays of the right shapes; any doubt goes to the precise
         # checks, which name the culprit.  This method is on the controllers' hot path.
-        model0, zero, u, d, q_shape, v_shape, small, x, polarize, ud, u_x, d_x = self._sl_workspace
-        if not (
-            type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
-            and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
-            and q.shape == q_shape
-            and v.shape == v_r.shape == a_r.shape == v_shape
-        ):
-            q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
-        # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2.  A NaN or infinity in v or v_r
-        # reaches d, so a finite sum of q, a_r and d covers all four inputs.  It may also trip
-        # on a mere overflow, hence the precise re-check (which raises, or lets it go on).
+        model0, zero, u, d, q_shape, v_shape, small = self._sl_workspace
+        # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2.  A non-finite input makes the
+        # checked number non-finite.  It may also trip on a mere overflow, hence the precise
+        # re-check (which raises naming the culprit, or lets the computation go on).
         if small:  # on Python floats: for a few joints numpy calls cost more than this
+            if not (
+                type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
+                and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
+                and q.shape == q_shape
+                and v.shape == v_r.shape == a_r.shape == v_shape
+            ):
+                q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
+            # a NaN or infinity in v or v_r reaches d: the sum of q, a_r and d covers all four
             vl, wl = v.tolist(), v_r.tolist()
             check_sum = sum(q.tolist()) + sum(a_r.tolist())
             for i in range(len(vl)):
@@ -374,17 +384,28 @@ class Robot:
                 u[i] = ui
                 d[i] = di
                 check_sum += di
-        else:  # x = [q; v; v_r; a_r]: x . x is the check, then [u; d] = H x
-            concatenate((q, v, v_r, a_r), out=x)
-            check_sum = x.dot(x)
-        if not math.isfinite(check_sum):
-            self._checked_slotine_li_inputs(q, v, v_r, a_r)
-        if not small:
+            if not math.isfinite(check_sum):
+                self._checked_slotine_li_inputs(q, v, v_r, a_r)
+        else:
+            # x = [q; v; v_r; a_r] (float64): x . x is the check, then [u; d] = H x.  The
+            # lengths are all there is to check first: concatenate refuses other numbers of
+            # dimensions and what does not convert to float (to the precise checks).
+            x, polarize, ud, q_x, v_x, a_x, u, d, nq, nv = self._sl_stacked
+            try:
+                if not (len(q) == nq and len(v) == len(v_r) == len(a_r) == nv):
+                    raise ValueError
+                concatenate((q, v, v_r, a_r), out=x)
+                finite = math.isfinite(x.dot(x))
+            except (TypeError, ValueError):
+                finite = False
+            if not finite:
+                checked = self._checked_slotine_li_inputs(q, v, v_r, a_r)
+                concatenate(checked, out=x)
+            q, v, a_r = q_x, v_x, a_x
             polarize.dot(x, ud)
-            u, d = u_x, d_x
         data = self.data
         y = _regressor(self.model, data, q, u, a_r)  # a fresh array: ours to modify
-        np.subtract(y, _regressor(model0, data, q, d, zero), y)
+        _subtract(y, _regressor(model0, data, q, d, zero), y)
         if friction:
             return np.hstack([y, self._friction_columns(v, COULOMB_SMOOTHING)])
         return y
