@@ -47,69 +47,94 @@ def _warm_here() -> None:
     sweep(ROBOT, CONTROLLER, trials=1, duration=0.01, backend="serial")
 
 
+class _Workers:
+    """``workers`` warm workers of ``backend``, kept alive so that runs can alternate."""
+
+    def __init__(self, backend: str, workers: int, *, trials: int, duration: float) -> None:
+        self.backend, self.workers, self.trials, self.duration = backend, workers, trials, duration
+        self.kwargs: dict[str, Any] = {
+            "trials": trials,
+            "monte_carlo": MonteCarlo(),
+            "duration": duration,
+            "seed": 2024,
+            "backend": backend,
+        }
+        self.cluster: Any = None
+        if backend == "dask":
+            from dask.distributed import Client, LocalCluster
+
+            self.cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+            )
+            self.kwargs["scheduler"] = self.cluster.scheduler_address
+            # warm every worker, not just those the warm-up tasks happen to land on
+            with Client(self.cluster) as client:
+                client.run(_warm_here)
+        else:
+            self.kwargs["n_jobs"] = workers
+        sweep(ROBOT, CONTROLLER, **{**self.kwargs, "trials": 2 * workers, "duration": 0.05})
+        self.walls: list[float] = []
+        self.result: SweepResult | None = None
+
+    def time_one(self) -> None:
+        t0 = time.perf_counter()
+        self.result = sweep(ROBOT, CONTROLLER, **self.kwargs)
+        self.walls.append(time.perf_counter() - t0)
+
+    def close(self) -> None:
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def row(self) -> dict[str, Any]:
+        assert self.result is not None
+        wall = min(self.walls)
+        return {
+            "backend": self.backend,
+            "workers": self.workers,
+            "wall_s": wall,
+            "trials_per_s": self.trials / wall,
+            "rtf": self.trials * self.duration / wall,
+            "diverged": self.result.n_diverged,
+            "result": self.result,
+        }
+
+
 def run(
     backend: str, workers: int, *, trials: int, duration: float, repeat: int = 3
 ) -> dict[str, Any]:
     """Warm the workers, then time the sweep ``repeat`` times on them; returns the best wall
     time, the throughput and the result."""
-    kwargs: dict[str, Any] = {
-        "trials": trials,
-        "monte_carlo": MonteCarlo(),
-        "duration": duration,
-        "seed": 2024,
-        "backend": backend,
-    }
-    warm = {**kwargs, "trials": 2 * workers, "duration": 0.05}
-    cluster = None
-    if backend == "dask":
-        from dask.distributed import LocalCluster
-
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-        )
-        kwargs["scheduler"] = warm["scheduler"] = cluster.scheduler_address
-        # warm every worker, not just those the warm-up tasks happen to land on
-        from dask.distributed import Client
-
-        with Client(cluster) as client:
-            client.run(_warm_here)
-    else:
-        kwargs["n_jobs"] = warm["n_jobs"] = workers
+    w = _Workers(backend, workers, trials=trials, duration=duration)
     try:
-        sweep(ROBOT, CONTROLLER, **warm)
-        wall = math.inf
         for _ in range(repeat):
-            t0 = time.perf_counter()
-            res = sweep(ROBOT, CONTROLLER, **kwargs)
-            wall = min(wall, time.perf_counter() - t0)
+            w.time_one()
     finally:
-        if cluster is not None:
-            cluster.close()
-    return {
-        "backend": backend,
-        "workers": workers,
-        "wall_s": wall,
-        "trials_per_s": trials / wall,
-        "rtf": trials * duration / wall,
-        "diverged": res.n_diverged,
-        "result": res,
-    }
+        w.close()
+    return w.row()
 
 
 def bench(
     backends: Sequence[str], *, trials: int, duration: float, repeat: int = 3
 ) -> list[dict[str, Any]]:
-    """1 and 2 workers on each backend (best of ``repeat`` sweeps each); the 2-worker rows
-    carry the speed-up."""
+    """1 and 2 workers on each backend, both kept warm and timed alternately (best of
+    ``repeat`` sweeps each, so that a slow spell of the shared machine hits both alike); the
+    2-worker rows carry the speed-up."""
     rows: list[dict[str, Any]] = []
     reference: SweepResult | None = None
     for backend in backends:
-        one = run(backend, 1, trials=trials, duration=duration, repeat=repeat)
-        two = run(backend, 2, trials=trials, duration=duration, repeat=repeat)
+        pools = [_Workers(backend, n, trials=trials, duration=duration) for n in (1, 2)]
+        try:
+            for _ in range(repeat):
+                for pool in pools:
+                    pool.time_one()
+        finally:
+            for pool in pools:
+                pool.close()
+        one, two = (pool.row() for pool in pools)
         reference = reference or one["result"]
         for r in (one, two):
             r["same_rows"] = _same(reference, r["result"])
