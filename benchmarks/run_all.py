@@ -68,7 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     rounds, number = (5, 100) if args.quick else (60, 200)
-    repeat, headline_s, dof_s = (1, 2.0, 1.0) if args.quick else (3, 10.0, 2.0)
+    repeat, headline_s, dof_s = (1, 2.0, 1.0) if args.quick else (5, 10.0, 2.0)
     info = common.machine()
     started = time.perf_counter()
     measured: dict[tuple[str, str], float] = {}

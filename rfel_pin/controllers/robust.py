@@ -170,6 +170,7 @@ class RobustFEL(SlotineLiController):
             self.Ls,
             self.tau_nn,
             self._coef,
+            self._coef.reshape(-1),
             self._torques,
             self._tau_tau_r,
             self.sg,
@@ -180,7 +181,7 @@ class RobustFEL(SlotineLiController):
         q = self._q_in
         if self._cap is None:
             self._cap = self.boundary_cap(q)
-        x, head, ee, ls, tau_nn, coef, torques, tau_tau_r, sg, g = self._step_views
+        x, head, ee, ls, tau_nn, coef, coef_flat, torques, tau_tau_r, sg, g = self._step_views
         plan = self._current_plan()
         plan.A.dot(x, head)  # e, edot, s, v_r, a_r, L^T s, tau_pd = K_D s, P s, ...
         y = plan.regressor(q, *plan.arguments)
@@ -194,15 +195,18 @@ class RobustFEL(SlotineLiController):
         a0, a1, a2 = a_hat.tolist()
         rho = a0 + a1 * eb + a2 * eb2
         ns = math.hypot(*ls.tolist())
-        phi = self.Phi
+        layer = phi = self.Phi
         if self.Phi_min > phi:
             phi = self.Phi_min
-        if self.sampled_boundary and rho * rho * self._cap > phi:
-            phi = rho * rho * self._cap
+        if self.sampled_boundary:
+            widest = rho * rho * self._cap
+            if widest > phi:
+                phi = widest
         self.rho_hat, self.Phi_eff, self.s_norm = rho, phi, ns
         # tau_r = k P s, tau = tau_pd + tau_nn + tau_r: one product [tau; tau_r] = C W
-        # over the stacked W = [tau_pd; P s; tau_nn], with k in C's middle column
-        coef[0, 1] = coef[1, 1] = rho / ns if rho * ns > phi else rho * rho / phi
+        # over the stacked W = [tau_pd; P s; tau_nn], with k in C's middle column (entries
+        # 1 and 4 of its flat view)
+        coef_flat[1] = coef_flat[4] = rho / ns if rho * ns > phi else rho * rho / phi
         coef.dot(torques, tau_tau_r)
 
         # learning laws (20), (28) and the boundary layer, explicit Euler over dt
@@ -221,7 +225,7 @@ class RobustFEL(SlotineLiController):
             a_hat[0] = x0 if not x0 < 0.0 else 0.0
             a_hat[1] = x1 if not x1 < 0.0 else 0.0
             a_hat[2] = x2 if not x2 < 0.0 else 0.0
-        self.Phi *= self._decay
+        self.Phi = layer * self._decay
         self.steps += 1
         return self.tau
 
