@@ -112,14 +112,17 @@ class Robot:
         # kinematics of ``model`` (placements, joints) would need a new Robot.
         self._model_no_gravity = model.copy()
         self._model_no_gravity.gravity = pin.Motion.Zero()
-        # what slotine_li_regressor reads on every call, in one attribute
-        # above a few joints, [q; v; v_r; a_r] stacked: one product H x gives [u; d] (the
-        # polarized velocities of slotine_li_regressor) and one dot x . x checks all four
+        self._workspace()
+
+    def _workspace(self) -> None:
+        """The tuples :meth:`slotine_li_regressor` reads on every call (one attribute each).
+
+        Above a few joints ``[q; v; v_r; a_r]`` is stacked into ``x``: one dot product
+        ``x . x`` checks all four and one product ``H [v; v_r]`` gives ``[u; d]``, the polarized
+        velocities.  The tuples hold views of ``x`` and ``[u; d]``, so they are rebuilt after a
+        copy (:meth:`__setstate__`), which would detach them.
+        """
         nq, nv = self._nq, self._nv
-        polarize = 0.5 * np.hstack([np.zeros((nv, nq)), np.eye(nv), np.eye(nv), np.zeros((nv, nv))])
-        polarize = np.vstack([polarize, polarize])
-        polarize[nv:, nq + nv : nq + 2 * nv] *= -1.0
-        ud = np.zeros(2 * nv)
         self._sl_workspace = (
             self._model_no_gravity,
             self._zero_v,
@@ -127,12 +130,14 @@ class Robot:
             self._d,
             self._q_shape,
             self._v_shape,
-            self._nv <= _SCALAR_MAX_DOF,
+            nv <= _SCALAR_MAX_DOF,
         )
-        x = np.zeros(nq + 3 * nv)
+        eye = np.eye(nv)
+        x, ud = np.zeros(nq + 3 * nv), np.zeros(2 * nv)
         self._sl_stacked = (
             x,
-            polarize,
+            0.5 * np.block([[eye, eye], [eye, -eye]]),
+            x[nq : nq + 2 * nv],
             ud,
             x[:nq],
             x[nq : nq + nv],
@@ -141,7 +146,19 @@ class Robot:
             ud[nv:],
             nq,
             nv,
+            self.model,
+            self.data,
         )
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickling and ``copy.deepcopy``: the per-call tuples are rebuilt, not copied."""
+        state = self.__dict__.copy()
+        del state["_sl_workspace"], state["_sl_stacked"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._workspace()
 
     # ------------------------------------------------------------------ sizes and limits
     @property
@@ -387,12 +404,13 @@ class Robot:
             if not math.isfinite(check_sum):
                 self._checked_slotine_li_inputs(q, v, v_r, a_r)
         else:
-            # x = [q; v; v_r; a_r] (float64): x . x is the check, then [u; d] = H x.  The
-            # lengths are all there is to check first: concatenate refuses other numbers of
-            # dimensions and what does not convert to float (to the precise checks).
-            x, polarize, ud, q_x, v_x, a_x, u, d, nq, nv = self._sl_stacked
+            # x = [q; v; v_r; a_r] (float64): x . x is the check, then [u; d] = H [v; v_r].
+            # The lengths are all there is to check first, and three of them do: concatenate
+            # into x refuses another total length, other numbers of dimensions and what does
+            # not convert to float (all sent to the precise checks).
+            x, polarize, vw_x, ud, q_x, v_x, a_x, u, d, nq, nv, model, data = self._sl_stacked
             try:
-                if not (len(q) == nq and len(v) == len(v_r) == len(a_r) == nv):
+                if not (len(q) == nq and len(v) == len(v_r) == nv):
                     raise ValueError
                 concatenate((q, v, v_r, a_r), out=x)
                 finite = math.isfinite(x.dot(x))
@@ -402,7 +420,12 @@ class Robot:
                 checked = self._checked_slotine_li_inputs(q, v, v_r, a_r)
                 concatenate(checked, out=x)
             q, v, a_r = q_x, v_x, a_x
-            polarize.dot(x, ud)
+            polarize.dot(vw_x, ud)
+            y = _regressor(model, data, q, u, a_r)  # a fresh array: ours to modify
+            _subtract(y, _regressor(model0, data, q, d, zero), y)
+            if friction:
+                return np.hstack([y, self._friction_columns(v, COULOMB_SMOOTHING)])
+            return y
         data = self.data
         y = _regressor(self.model, data, q, u, a_r)  # a fresh array: ours to modify
         _subtract(y, _regressor(model0, data, q, d, zero), y)

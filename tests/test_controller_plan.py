@@ -167,15 +167,16 @@ def test_gains_changed_between_steps_take_effect(cached_robot: Callable[[str], R
     assert ctrl.dt == 2e-3 and ctrl.alpha == 3.0
 
 
+@pytest.mark.parametrize("name", ["twolink", "panda"])
 @pytest.mark.parametrize("how", ["deepcopy", "pickle"])
 def test_copies_keep_their_own_stacked_buffers(
-    cached_robot: Callable[[str], Robot], how: str
+    cached_robot: Callable[[str], Robot], how: str, name: str
 ) -> None:
     """A copy made mid-run steps exactly like the original, and stepping it does not move
     the original's signals (its views point into its own buffers and Pinocchio data)."""
-    twolink = cached_robot("twolink")
-    rows = _inputs(twolink, 60)
-    ctrl = RobustFEL(twolink, dt=1e-3)
+    robot = cached_robot(name)
+    rows = _inputs(robot, 60)
+    ctrl = RobustFEL(robot, dt=1e-3)
     for k, row in enumerate(rows[:30]):
         ctrl.step(k * 1e-3, *row)
     twin = copy.deepcopy(ctrl) if how == "deepcopy" else pickle.loads(pickle.dumps(ctrl))

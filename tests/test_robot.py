@@ -389,3 +389,29 @@ def test_non_numeric_input_raises_invalid_input(
     robot = cached_robot("twolink")
     with pytest.raises(InvalidInput, match=r"^q "):
         robot.gravity(bad)
+
+
+@pytest.mark.parametrize("name", ["twolink", "panda"])
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_copied_robot_regressors_follow_new_inputs(
+    cached_robot: Callable[[str], Robot], name: str, how: str
+) -> None:
+    """A copied (or unpickled) Robot's Slotine–Li regressor equals the original's on inputs
+    given after the copy: its stacking buffers are its own, not stale copies of views."""
+    import copy
+    import pickle
+
+    robot = cached_robot(name)
+    rng = np.random.default_rng(5)
+
+    def inputs() -> tuple[np.ndarray, ...]:
+        q = pin.integrate(robot.model, pin.neutral(robot.model), rng.normal(size=robot.nv))
+        return (q, *(rng.normal(size=robot.nv) for _ in range(3)))
+
+    robot.slotine_li_regressor(*inputs())
+    twin = copy.deepcopy(robot) if how == "deepcopy" else pickle.loads(pickle.dumps(robot))
+    for _ in range(3):
+        args = inputs()
+        np.testing.assert_array_equal(
+            twin.slotine_li_regressor(*args), robot.slotine_li_regressor(*args)
+        )
