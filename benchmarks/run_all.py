@@ -21,6 +21,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import bench_before_after
 import bench_regressor
@@ -53,6 +54,23 @@ def _targets(measured: dict[tuple[str, str], float]) -> str:
     return common.table(["figure", "model", "target", "measured", "met"], rows)
 
 
+def _best_regressor_row(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One robot's regressor timings, each case at its best over the passes."""
+    best = dict(rows[0])
+    for case in bench_regressor.CASES:
+        best[case] = min((r[case] for r in rows), key=lambda c: c["best_us"])
+    return best
+
+
+def _best_step_row(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One controller's step timings at their best over the passes; ratio of the bests."""
+    best = dict(rows[0])
+    for key in ("step_us", "step_median_us", "compute_us", "floor_us"):
+        best[key] = min(r[key] for r in rows)
+    best["ratio"] = best["step_us"] / best["floor_us"] if best["floor_us"] else float("nan")
+    return best
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("benchmarks/RESULTS.md"))
@@ -68,6 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     rounds, number = (5, 100) if args.quick else (60, 200)
+    passes = 1 if args.quick else 3
     repeat, headline_s, dof_s = (1, 2.0, 1.0) if args.quick else (5, 10.0, 2.0)
     info = common.machine()
     started = time.perf_counter()
@@ -78,7 +97,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(text, file=sys.stderr, flush=True)
 
     say("regressor ...")
-    reg = [bench_regressor.bench_robot(k, repeat=number, rounds=rounds) for k in common.MODELS]
+    # `passes` passes over all models, best of each entry over the passes: a slow spell of
+    # the shared machine then has to cover every pass to move a figure
+    reg_passes = [
+        [bench_regressor.bench_robot(k, repeat=number, rounds=rounds) for k in common.MODELS]
+        for _ in range(passes)
+    ]
+    reg = [_best_regressor_row(rows) for rows in zip(*reg_passes, strict=True)]
     for r in reg:
         measured[("slotine_li_regressor / 1 bare regressor call", r["robot"])] = (
             r["slotine_li_regressor"]["best_us"] / r["bare"]["best_us"]
@@ -89,14 +114,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         "regressor needs two such calls (MATH.md section 2), so 2x is its floor. "
         "`slotine_li_regressor` is the public method (input checks included); "
         "`PinocchioBasis.slotine_li` is what the controllers call (no friction columns here). "
-        f"Best of {rounds} interleaved rounds of {number} calls [us], ratio to `bare`.\n\n"
+        f"Best of {rounds} interleaved rounds of {number} calls [us] in each of {passes} "
+        "passes over the models, best over the passes; ratio to `bare`.\n\n"
         + bench_regressor.markdown(reg)
     )
 
     say("controller steps ...")
-    steps = [
-        r for k in common.MODELS for r in bench_step.bench_model(k, number=number, rounds=rounds)
+    step_passes = [
+        [r for k in common.MODELS for r in bench_step.bench_model(k, number=number, rounds=rounds)]
+        for _ in range(passes)
     ]
+    steps = [_best_step_row(rows) for rows in zip(*step_passes, strict=True)]
     for r in steps:
         if r["controller"] == "robust_fel":
             measured[("RobustFEL.step / 2 bare regressor calls", r["model"])] = r["ratio"]
@@ -105,7 +133,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "`step` is the public `Controller.step` (input checks, torque finiteness check and "
         "copy included); `_compute` is the unchecked step the simulator calls. Default gains, "
         "default basis (Pinocchio regressor with friction columns). "
-        f"Best of {rounds} interleaved rounds of {number} calls.\n\n" + bench_step.markdown(steps)
+        f"Best of {rounds} interleaved rounds of {number} calls in each of {passes} passes "
+        "over the models, best over the passes (step, `_compute` and floor each; the ratio "
+        "is of the two best).\n\n" + bench_step.markdown(steps)
     )
 
     say("simulator ...")
