@@ -72,7 +72,6 @@ class PinocchioBasis(Basis):
             self.groups["coulomb"] = tuple(range(self._n_rb + n, self._n_rb + 2 * n))
         # column-major, like Pinocchio's own regressor: the rigid-body block is contiguous
         self._out = np.zeros((self.n, self.p), order="F")
-        self._diag = np.arange(self.n)
         self._v_eps = np.full(self.n, float(v_eps))
         self._u, self._d = np.zeros(self.n), np.zeros(self.n)  # (v +- v_r) / 2
         self._views()

@@ -34,14 +34,12 @@ _ndarray = np.ndarray
 _F64 = np.dtype(np.float64)
 
 
-class GainMatrix:
-    """A gain-matrix attribute (``K_D``, ``Lambda``, ``P``, ``K_p``, ``K_v``).
+class Setting:
+    """A plain controller setting (``dt``, ``Gamma``, ...) that a precomputed step depends on.
 
-    Stored as a read-only float array, with its diagonal in ``_<name>_diag`` when the matrix
-    is diagonal (the usual case) and ``None`` otherwise: the per-step code then multiplies by
-    the diagonal, which gives the numbers of the matrix product at a fraction of its cost.
-    Assign a new value to change a gain; the array is read-only so that an in-place edit,
-    which the cached diagonal would miss, raises instead.
+    Reads and writes go to ``_<name>``; every write also drops the controller's ``_plan``
+    (the matrices its per-step code folds the gains into, rebuilt at the next step), so
+    changing a gain between steps takes effect, as it would with the gains read every step.
     """
 
     def __set_name__(self, owner: type, name: str) -> None:
@@ -54,6 +52,22 @@ class GainMatrix:
         return obj.__dict__[self.attr]
 
     def __set__(self, obj: Any, value: Any) -> None:
+        obj.__dict__[self.attr] = value
+        obj.__dict__["_plan"] = None
+
+
+class GainMatrix(Setting):
+    """A gain-matrix attribute (``K_D``, ``Lambda``, ``P``, ``K_p``, ``K_v``): a
+    :class:`Setting` stored as a read-only float array.
+
+    Its diagonal goes to ``_<name>_diag`` when the matrix is diagonal (the usual case) and
+    ``None`` otherwise: per-step code then multiplies by the diagonal, which gives the numbers
+    of the matrix product at a fraction of its cost.  Assign a new value to change a gain; the
+    array is read-only so that an in-place edit, which the cached diagonal and the plan would
+    miss, raises instead.
+    """
+
+    def __set__(self, obj: Any, value: Any) -> None:
         m = np.array(value, dtype=float)
         m.flags.writeable = False
         diag = None
@@ -61,30 +75,8 @@ class GainMatrix:
             d = np.diagonal(m).copy()
             if not np.count_nonzero(m - np.diag(d)):
                 diag = d
-        obj.__dict__[self.attr] = m
         obj.__dict__[f"{self.attr}_diag"] = diag
-        obj.__dict__["_plan"] = None  # a controller's precomputed step (see Setting)
-
-
-class Setting:
-    """A plain controller setting (``dt``, ``Gamma``, ...) that a precomputed step depends on.
-
-    Reads and writes go to ``_<name>``; every write also drops the controller's ``_plan``
-    (the matrices its per-step code folds the gains into, rebuilt at the next step), so
-    changing a gain between steps takes effect, as it would with the gains read every step.
-    """
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.attr = f"_{name}"
-
-    def __get__(self, obj: Any, objtype: Any = None) -> Any:
-        if obj is None:
-            return self
-        return obj.__dict__[self.attr]
-
-    def __set__(self, obj: Any, value: Any) -> None:
-        obj.__dict__[self.attr] = value
-        obj.__dict__["_plan"] = None
+        super().__set__(obj, m)
 
 
 def _stacked_square_sum(stack: FloatArray, *arrays: FloatArray) -> float:

@@ -95,10 +95,6 @@ class LearningController(Controller):
         super().reset()
         self.theta_hat[:] = self.theta0
 
-    @staticmethod
-    def _apply_gain(gain: FloatArray | float, x: FloatArray) -> FloatArray:
-        return gain * x if isinstance(gain, float) else gain @ x
-
     def _learn(self, y: FloatArray, x: FloatArray, rate: FloatArray | float, leak: float) -> None:
         """Euler step ``theta_hat += dt rate (Y^T x - leak (theta_hat - theta0))``, in place."""
         g = self._grad
@@ -172,8 +168,6 @@ class SlotineLiController(LearningController):
     _sigma_theta: float
     _Lambda: FloatArray
     _K_D: FloatArray
-    _Lambda_diag: FloatArray | None
-    _K_D_diag: FloatArray | None
     # views of the stacked buffer (see _views)
     v_r: FloatArray
     a_r: FloatArray

@@ -93,7 +93,6 @@ class RobustFEL(SlotineLiController):
 
     P = GainMatrix()
     _P: FloatArray
-    _P_diag: FloatArray | None
 
     def __init__(
         self,
