@@ -74,11 +74,12 @@ class PinocchioBasis(Basis):
         self._out = np.zeros((self.n, self.p), order="F")
         self._v_eps = np.full(self.n, float(v_eps))
         self._u, self._d = np.zeros(self.n), np.zeros(self.n)  # (v +- v_r) / 2
+        self._w_scaled = np.zeros(self.n)  # w / v_eps
         self._views()
 
     def _views(self) -> None:
         """Views into ``_out`` (rigid-body block, diagonals of the two friction blocks), into
-        the regressors the two Pinocchio data hold, and the tuple ``slotine_li`` reads.
+        the regressors the two Pinocchio data hold, and the tuples the regressors read.
 
         ``data.jointTorqueRegressor`` is a view of the matrix inside the Pinocchio data, where
         each ``computeJointTorqueRegressor`` call leaves its result (column-major).  Reading
@@ -91,20 +92,7 @@ class PinocchioBasis(Basis):
         self._rb = self._out[:, :n_rb]
         self._fv_diag = flat[n * n_rb :: n + 1][:n]
         self._fc_diag = flat[n * (n_rb + n) :: n + 1][:n]
-        self._sl_workspace = (
-            robot.model,
-            robot._model_no_gravity,
-            robot._zero_v,
-            robot._half_v,
-            self._data,
-            self._data0,
-            self._data.jointTorqueRegressor,
-            self._data0.jointTorqueRegressor,
-            self._u,
-            self._d,
-            self._rb,
-            self.n <= _SCALAR_MAX_DOF,
-        )
+        self._sl_workspace = (robot._half_v, self._u, self._d, self.n <= _SCALAR_MAX_DOF)
         self._polarized_workspace = (
             robot.model,
             robot._model_no_gravity,
@@ -134,20 +122,19 @@ class PinocchioBasis(Basis):
     def slotine_li(
         self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> FloatArray:
-        # Robot._slotine_li_into inlined (the call costs more than the arithmetic around it)
-        model, model0, zero, half, data, data0, y, y0, u, d, rb, small = self._sl_workspace
+        half, u, d, small = self._sl_workspace
         if small:
             _polarize_floats(v, v_r, u, d)
         else:
             np.add(v, v_r, u)
             np.multiply(u, half, u)
             np.subtract(u, v_r, d)
-        _regressor(model, data, q, u, a_r)  # into y (see _views)
-        _regressor(model0, data0, q, d, zero)  # into y0
-        np.subtract(y, y0, rb)
+        w = v_r if self._at_reference else v
         if self.friction:
-            self._fill_friction(v_r if self._at_reference else v)
-        return self._out
+            if self._v_eps[0] != self.v_eps:  # v_eps is a public attribute
+                self._v_eps[:] = self.v_eps
+            np.divide(w, self._v_eps, self._w_scaled)
+        return self.slotine_li_polarized(q, u, d, a_r, w, self._w_scaled)
 
     def slotine_li_polarized(
         self,

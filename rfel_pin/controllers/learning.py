@@ -401,7 +401,7 @@ class SlotineLiController(LearningController):
 class _Plan(NamedTuple):
     """A Slotine–Li controller's gains folded for its per-step code (see its docstring)."""
 
-    A: FloatArray  # rows: the blocks of _BLOCKS but the last two; columns: x
+    A: FloatArray  # rows: the first _FILLED blocks of _BLOCKS; columns: x
     basis: Basis  # the basis the plan was made for
     regressor: Callable[..., FloatArray]  # basis.slotine_li(_polarized), called (q, *arguments)
     arguments: tuple[FloatArray, ...]  # views of the stacked signals
