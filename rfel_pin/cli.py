@@ -33,6 +33,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from . import __version__
+from ._atomic import atomic_write
 from .exceptions import InvalidInput, RfelError
 
 PROG = "rfel-pin"
@@ -400,20 +401,6 @@ def _check_output_file(path: Path | None, what: str, suffixes: tuple[str, ...]) 
     if path.is_dir():
         raise InvalidInput(f"{what} {str(path)!r} is a folder, not a file")
     check_output_dir(path.parent, f"folder of {what}")
-
-
-def _atomic_write(path: Path, text: str) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 # ---------------------------------------------------------------------- shared pieces
@@ -825,8 +812,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print(format_table(COMPARE_HEADERS, rows))
     args.out.mkdir(parents=True, exist_ok=True)
     written = [
-        _atomic_write(args.out / "compare.md", _markdown(COMPARE_HEADERS, rows)),
-        _atomic_write(args.out / "compare.csv", _csv_text(COMPARE_HEADERS, rows)),
+        atomic_write(args.out / "compare.md", _markdown(COMPARE_HEADERS, rows)),
+        atomic_write(args.out / "compare.csv", _csv_text(COMPARE_HEADERS, rows)),
     ]
     plotted = {n: r for n, r in results.items() if r.n_samples >= 2}
     if args.plot and plotted:

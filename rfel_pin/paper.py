@@ -19,10 +19,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ._atomic import atomic_write
 from .controllers import make_controller
 from .loading import load_robot
 from .simulation import SimulationResult, paper_scenario, simulate
-from .simulation.result import _atomic_write
 from .trajectories import CircleTrajectory
 
 
@@ -238,8 +238,8 @@ def _csv(rows: list[PaperRow]) -> str:
 def _write(results: PaperResults, out: Path, *, html: bool, figures: bool) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "table.md", out / "table.csv"]
-    _atomic_write(files[0], results.table().encode())
-    _atomic_write(files[1], _csv(results.rows).encode())
+    atomic_write(files[0], results.table().encode())
+    atomic_write(files[1], _csv(results.rows).encode())
     robot = load_robot("twolink")
     if figures:
         from .viz import figures as fig

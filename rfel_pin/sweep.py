@@ -44,10 +44,10 @@ from typing import Any
 import numpy as np
 
 from . import _validation as check
+from ._atomic import atomic_write
 from .exceptions import InvalidInput, MissingDependency, RfelError, UnknownName
 from .robot import Robot
 from .simulation import Scenario, paper_scenario, robustness_scenario, simulate
-from .simulation.result import _atomic_write
 from .simulation.scenario import check_seed
 
 #: Values of ``sweep(backend=...)``.
@@ -545,7 +545,7 @@ class SweepResult:
         writer.writerow(cols)
         for r in self.rows:
             writer.writerow([_cell(r[c]) for c in cols])
-        _atomic_write(path, buf.getvalue().encode())
+        atomic_write(path, buf.getvalue().encode())
         return path
 
     def summary(self, metric: str = "rms_cart_last") -> str:
@@ -639,7 +639,7 @@ class SweepResult:
             out = Path(path)
             buf = io.BytesIO()
             fig.savefig(buf, format=out.suffix.lstrip(".") or "png", dpi=120)
-            _atomic_write(out, buf.getvalue())
+            atomic_write(out, buf.getvalue())
         return fig
 
     def __repr__(self) -> str:

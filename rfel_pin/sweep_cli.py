@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from . import cli
+from ._atomic import atomic_write
 from .exceptions import InvalidInput
 
 _EPILOG = """examples:
@@ -155,7 +156,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(table)
     args.out.mkdir(parents=True, exist_ok=True)
     written = [result.to_csv(args.out / "sweep.csv")]
-    written.append(cli._atomic_write(args.out / "sweep.md", table + "\n"))
+    written.append(atomic_write(args.out / "sweep.md", table + "\n"))
     if args.plot and keys:
         for suffix in (".png", ".svg"):
             path = args.out / f"sweep{suffix}"

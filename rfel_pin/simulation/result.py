@@ -6,13 +6,13 @@ import csv
 import io
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._atomic import atomic_write
 from .._validation import FloatArray
 from ..exceptions import InvalidInput
 
@@ -177,7 +177,7 @@ class SimulationResult:
             data = buf.getvalue()
         else:
             data = self._csv().encode()
-        _atomic_write(path, data)
+        atomic_write(path, data)
         return path
 
     def _csv(self) -> str:
@@ -228,25 +228,3 @@ class SimulationResult:
             ) from exc
         status = meta.pop("status", "completed")
         return cls(**arrays, meta=meta, status=status)
-
-
-def _default_mode() -> int:
-    """The mode ``open()`` gives a new file: ``0o666`` less the process's umask."""
-    umask = os.umask(0o022)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            os.fchmod(fh.fileno(), _default_mode())  # mkstemp made it private (0600)
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())  # the data is on disk before the name points at it
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise

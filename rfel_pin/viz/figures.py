@@ -22,8 +22,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._atomic import atomic_savefig
 from ..exceptions import InvalidInput, MissingDependency
-from ._io import atomic_savefig
 
 try:
     import matplotlib

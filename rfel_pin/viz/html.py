@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._atomic import atomic_write
 from ..exceptions import InvalidInput
-from ._io import atomic_write
 from ._meshcat import meshcat
 from .scene import TRAIL_NODE, MeshcatScene, desired_path, frame_indices
 from .windows import RecordingWindow
