@@ -3,7 +3,6 @@
 Measures, in one process and on the same random states, the time per call in microseconds of
 
 * ``pin.computeJointTorqueRegressor(model, data, q, v, a)`` — the bare reference call;
-* ``robot._slotine_li_into(data, out, q, v, v_r, a_r)`` — the unchecked hot path (2 calls);
 * ``PinocchioBasis(robot).slotine_li(q, v, v_r, a_r)`` — what the controllers call;
 * ``robot.slotine_li_regressor(q, v, v_r, a_r)`` — the public, input-checking method;
 
@@ -31,7 +30,7 @@ import pinocchio as pin
 
 from rfel_pin import PinocchioBasis, load_robot
 
-CASES = ("bare", "_slotine_li_into", "PinocchioBasis.slotine_li", "slotine_li_regressor")
+CASES = ("bare", "PinocchioBasis.slotine_li", "slotine_li_regressor")
 
 
 def time_call(fn: Callable[[], Any], *, repeat: int, rounds: int) -> tuple[float, float]:
@@ -47,7 +46,7 @@ def time_call(fn: Callable[[], Any], *, repeat: int, rounds: int) -> tuple[float
 
 
 def bench_robot(name: str, *, repeat: int, rounds: int, seed: int = 0) -> dict[str, Any]:
-    """Time the four calls on robot ``name`` (a registry name or one of
+    """Time the three calls on robot ``name`` (a registry name or one of
     :data:`common.MODELS`) at one seeded random state."""
     robot = common.model(name) if name in common.MODELS else load_robot(name)
     rng = np.random.default_rng(seed)
@@ -55,11 +54,9 @@ def bench_robot(name: str, *, repeat: int, rounds: int, seed: int = 0) -> dict[s
     v, a, v_r, a_r = rng.normal(size=(4, robot.nv))
     model = robot.model
     data = model.createData()
-    out = np.empty((robot.nv, 10 * robot.n_bodies))
     basis = PinocchioBasis(robot)
     calls: dict[str, Callable[[], Any]] = {
         "bare": lambda: pin.computeJointTorqueRegressor(model, data, q, v, a),
-        "_slotine_li_into": lambda: robot._slotine_li_into(data, out, q, v, v_r, a_r),
         "PinocchioBasis.slotine_li": lambda: basis.slotine_li(q, v, v_r, a_r),
         "slotine_li_regressor": lambda: robot.slotine_li_regressor(q, v, v_r, a_r),
     }

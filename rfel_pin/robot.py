@@ -33,6 +33,7 @@ _F64 = np.dtype(np.float64)
 _ndarray = np.ndarray
 _regressor = pin.computeJointTorqueRegressor
 _subtract = np.subtract
+_isfinite = math.isfinite
 
 
 def smooth_sign(v: FloatArray, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
@@ -117,12 +118,15 @@ class Robot:
     def _workspace(self) -> None:
         """The tuples :meth:`slotine_li_regressor` reads on every call (one attribute each).
 
-        Above a few joints ``[q; v; v_r; a_r]`` is stacked into ``x``: one dot product
-        ``x . x`` checks all four and one product ``H [v; v_r]`` gives ``[u; d]``, the polarized
-        velocities.  The tuples hold views of ``x`` and ``[u; d]``, so they are rebuilt after a
-        copy (:meth:`__setstate__`), which would detach them.
+        Above a few joints ``[q; v; v_r; a_r]`` is stacked into ``x`` and one product
+        ``plan @ x`` gives ``[u; d; sum(x)]``: the polarized velocities and a number that is
+        finite when all four inputs are (it checks them).  The tuples hold views of ``x`` and
+        of that product, so they are rebuilt after a copy (:meth:`__setstate__`), which would
+        detach them.
         """
         nq, nv = self._nq, self._nv
+        small = nv <= _SCALAR_MAX_DOF
+        self._sl_scalar = small
         self._sl_workspace = (
             self._model_no_gravity,
             self._zero_v,
@@ -130,24 +134,29 @@ class Robot:
             self._d,
             self._q_shape,
             self._v_shape,
-            nv <= _SCALAR_MAX_DOF,
         )
+        # plan: rows 0..nv-1 give u = (v + v_r) / 2, rows nv..2nv-1 give d = (v - v_r) / 2,
+        # the last row sums all of x.  The products by 0.5 and the additions of exact zeros
+        # are exact, so u and d round as (v + v_r) * 0.5 and u - v_r do.
         eye = np.eye(nv)
-        x, ud = np.zeros(nq + 3 * nv), np.zeros(2 * nv)
+        plan = np.zeros((2 * nv + 1, nq + 3 * nv))
+        plan[: 2 * nv, nq : nq + 2 * nv] = 0.5 * np.block([[eye, eye], [eye, -eye]])
+        plan[2 * nv] = 1.0
+        x, ud = np.zeros(nq + 3 * nv), np.zeros(2 * nv + 1)
         self._sl_stacked = (
             x,
-            0.5 * np.block([[eye, eye], [eye, -eye]]),
-            x[nq : nq + 2 * nv],
+            plan,
             ud,
             x[:nq],
-            x[nq : nq + nv],
             x[nq + 2 * nv :],
             ud[:nv],
-            ud[nv:],
+            ud[nv : 2 * nv],
             nq,
             nv,
             self.model,
+            self._model_no_gravity,
             self.data,
+            self._zero_v,
         )
 
     def __getstate__(self) -> dict[str, Any]:
@@ -380,52 +389,53 @@ class Robot:
         """
         # Fast path for float64 ndarrays of the right shapes; any doubt goes to the precise
         # checks, which name the culprit.  This method is on the controllers' hot path.
-        model0, zero, u, d, q_shape, v_shape, small = self._sl_workspace
-        # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2.  A non-finite input makes the
-        # checked number non-finite.  It may also trip on a mere overflow, hence the precise
-        # re-check (which raises naming the culprit, or lets the computation go on).
-        if small:  # on Python floats: for a few joints numpy calls cost more than this
-            if not (
-                type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
-                and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
-                and q.shape == q_shape
-                and v.shape == v_r.shape == a_r.shape == v_shape
-            ):
-                q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
-            # a NaN or infinity in v or v_r reaches d: the sum of q, a_r and d covers all four
-            vl, wl = v.tolist(), v_r.tolist()
-            check_sum = sum(q.tolist()) + sum(a_r.tolist())
-            for i in range(len(vl)):
-                ui = (vl[i] + wl[i]) * 0.5
-                di = ui - wl[i]
-                u[i] = ui
-                d[i] = di
-                check_sum += di
-            if not math.isfinite(check_sum):
-                self._checked_slotine_li_inputs(q, v, v_r, a_r)
-        else:
-            # x = [q; v; v_r; a_r] (float64): x . x is the check, then [u; d] = H [v; v_r].
-            # The lengths are all there is to check first, and three of them do: concatenate
-            # into x refuses another total length, other numbers of dimensions and what does
-            # not convert to float (all sent to the precise checks).
-            x, polarize, vw_x, ud, q_x, v_x, a_x, u, d, nq, nv, model, data = self._sl_stacked
+        if not self._sl_scalar:
+            # x = [q; v; v_r; a_r] (float64), then plan @ x = [u; d; sum(x)]: the sum is the
+            # check (a NaN or infinity anywhere in x makes it non-finite; so may a mere
+            # overflow, hence the precise re-check, which raises naming the culprit or lets
+            # the computation go on).  The lengths are all there is to check first, and three
+            # of them do: concatenate refuses another total length, other numbers of
+            # dimensions and what does not convert to float (all sent to the precise checks).
+            # An infinity meets the plan's zeros (0 * inf), for which numpy may warn: under
+            # warnings-as-errors that RuntimeWarning also goes to the precise checks.
+            x, plan, ud, q_x, a_x, u, d, nq, nv, model, model0, data, zero = self._sl_stacked
             try:
                 if not (len(q) == nq and len(v) == len(v_r) == nv):
                     raise ValueError
                 concatenate((q, v, v_r, a_r), out=x)
-                finite = math.isfinite(x.dot(x))
-            except (TypeError, ValueError):
+                plan.dot(x, ud)
+                finite = _isfinite(ud[-1])
+            except (TypeError, ValueError, RuntimeWarning):
                 finite = False
-            if not finite:
-                checked = self._checked_slotine_li_inputs(q, v, v_r, a_r)
-                concatenate(checked, out=x)
-            q, v, a_r = q_x, v_x, a_x
-            polarize.dot(vw_x, ud)
-            y = _regressor(model, data, q, u, a_r)  # a fresh array: ours to modify
-            _subtract(y, _regressor(model0, data, q, d, zero), y)
+            if not finite:  # the inputs are finite after all: [u; d] without the sum
+                concatenate(self._checked_slotine_li_inputs(q, v, v_r, a_r), out=x)
+                plan[:-1].dot(x, ud[:-1])
+            y = _regressor(model, data, q_x, u, a_x)  # a fresh array: ours to modify
+            _subtract(y, _regressor(model0, data, q_x, d, zero), y)
             if friction:
-                return np.hstack([y, self._friction_columns(v, COULOMB_SMOOTHING)])
+                return np.hstack([y, self._friction_columns(x[nq : nq + nv], COULOMB_SMOOTHING)])
             return y
+        # On Python floats: for a few joints numpy calls cost more than this.
+        model0, zero, u, d, q_shape, v_shape = self._sl_workspace
+        if not (
+            type(q) is type(v) is type(v_r) is type(a_r) is _ndarray
+            and q.dtype is v.dtype is v_r.dtype is a_r.dtype is _F64
+            and q.shape == q_shape
+            and v.shape == v_r.shape == a_r.shape == v_shape
+        ):
+            q, v, v_r, a_r = self._checked_slotine_li_inputs(q, v, v_r, a_r)
+        # u = (v + v_r) / 2, d = u - v_r = (v - v_r) / 2.  A NaN or infinity in v or v_r
+        # reaches d: the sum of q, a_r and d covers all four (see above for an overflow).
+        vl, wl = v.tolist(), v_r.tolist()
+        check_sum = sum(q.tolist()) + sum(a_r.tolist())
+        for i in range(len(vl)):
+            ui = (vl[i] + wl[i]) * 0.5
+            di = ui - wl[i]
+            u[i] = ui
+            d[i] = di
+            check_sum += di
+        if not math.isfinite(check_sum):
+            self._checked_slotine_li_inputs(q, v, v_r, a_r)
         data = self.data
         y = _regressor(self.model, data, q, u, a_r)  # a fresh array: ours to modify
         _subtract(y, _regressor(model0, data, q, d, zero), y)
@@ -443,35 +453,6 @@ class Robot:
             check.vector("v_r", v_r, nv),
             check.vector("a_r", a_r, nv),
         )
-
-    def _slotine_li_into(
-        self,
-        data: pin.Data,
-        out: FloatArray,
-        q: FloatArray,
-        v: FloatArray,
-        v_r: FloatArray,
-        a_r: FloatArray,
-        *,
-        u: FloatArray | None = None,
-        d: FloatArray | None = None,
-    ) -> FloatArray:
-        """Unchecked :meth:`slotine_li_regressor` written into ``out`` (nv x 10 nb).
-
-        ``data`` is any Pinocchio data of :attr:`model` (a controller's own workspace);
-        ``u`` and ``d`` are optional ``(nv,)`` buffers for ``(v +- v_r) / 2``.
-        """
-        if u is None or d is None:
-            u, d = np.empty(self._nv), np.empty(self._nv)
-        if self._nv <= _SCALAR_MAX_DOF:
-            _polarize_floats(v, v_r, u, d)
-        else:
-            np.add(v, v_r, u)
-            np.multiply(u, self._half_v, u)
-            np.subtract(u, v_r, d)
-        y = _regressor(self.model, data, q, u, a_r)
-        np.subtract(y, _regressor(self._model_no_gravity, data, q, d, self._zero_v), out=out)
-        return out
 
     def friction_regressor(self, v: Any, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
         """Friction columns ``[diag(v), diag(tanh(v / v_eps))]``, shape ``(nv, 2 nv)``.

@@ -6,6 +6,7 @@ joints, ``nq != nv``, friction) is checked at seeded random states.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -363,20 +364,54 @@ def test_non_finite_v_raises(cached_robot: Callable[[str], Robot], bad: float) -
         assert isinstance(info.value, ValueError)
 
 
-def test_every_slotine_li_argument_is_checked(cached_robot: Callable[[str], Robot]) -> None:
+@pytest.mark.parametrize("name", ["twolink", "panda"])  # the scalar and the stacked check
+def test_every_slotine_li_argument_is_checked(
+    cached_robot: Callable[[str], Robot], name: str
+) -> None:
     """slotine_li_regressor names whichever of q, v, v_r, a_r is wrong (shape or NaN)."""
-    robot = cached_robot("twolink")
+    robot = cached_robot(name)
+    n = robot.nv
     q, v, _, v_r, a_r = next(states(robot))
     good = [q, v, v_r, a_r]
-    for k, name in enumerate(("q", "v", "v_r", "a_r")):
+    for k, arg in enumerate(("q", "v", "v_r", "a_r")):
         args = [x.copy() for x in good]
-        args[k] = np.zeros(3)
-        with pytest.raises(ShapeError, match=rf"^{name} must have shape \(2,\)"):
+        args[k] = np.zeros(n + 1)
+        with pytest.raises(ShapeError, match=rf"^{arg} must have shape \({n},\)"):
             robot.slotine_li_regressor(*args)
         args = [x.copy() for x in good]
         args[k][1] = np.nan
-        with pytest.raises(NonFiniteInput, match=rf"^{name} must be finite; entry 1"):
+        with pytest.raises(NonFiniteInput, match=rf"^{arg} must be finite; entry 1"):
             robot.slotine_li_regressor(*args)
+        args = [x.copy() for x in good]
+        args[k][0], args[(k + 1) % 4][1] = np.inf, -np.inf  # they cancel to NaN in a sum
+        with pytest.raises(NonFiniteInput, match=r" must be finite; entry [01]"):
+            robot.slotine_li_regressor(*args)
+        args = [x.copy() for x in good]
+        args[k][0] = np.inf
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # numpy's own warnings do not replace the error
+            with pytest.raises(NonFiniteInput, match=rf"^{arg} must be finite; entry 0 is inf"):
+                robot.slotine_li_regressor(*args)
+    # the total length is right, the split is not: still named
+    with pytest.raises(ShapeError, match=rf"^q must have shape \({robot.nq},\)"):
+        robot.slotine_li_regressor(np.zeros(robot.nq + 1), np.zeros(n - 1), v_r, a_r)
+
+
+def test_slotine_li_regressor_takes_huge_finite_inputs(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """Finite inputs whose sum overflows are not refused (the check's own overflow goes to the
+    precise checks, which pass): the result is still the exact Slotine–Li regressor."""
+    robot = cached_robot("panda")
+    _, v, _, v_r, a_r = next(states(robot))
+    q = np.full(robot.nq, 1e308)  # revolute joints: the regressor stays finite
+    y = robot.slotine_li_regressor(q, v, v_r, a_r)
+    u, zero = 0.5 * (v + v_r), np.zeros(robot.nv)
+    # Y(q, u, a_r) - [Y(q, u - v_r, 0) - Y(q, 0, 0)]: the second term without gravity
+    expected = robot.regressor(q, u, a_r) - robot.regressor(q, u - v_r, zero)
+    expected += robot.regressor(q, zero, zero)
+    assert np.isfinite(y).all()
+    np.testing.assert_allclose(y, expected, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize(
