@@ -181,7 +181,13 @@ class RobustFEL(SlotineLiController):
         if self._cap is None:
             self._cap = self.boundary_cap(q)
         x, head, ee, ls, tau_nn, coef, coef_flat, torques, tau_tau_r, sg, g = self._step_views
-        plan = self._current_plan()
+        plan, basis = self._plan, self.basis  # _current_plan's test, inlined
+        if (
+            plan is None
+            or plan.basis is not basis
+            or (plan.polarized and basis.v_eps != plan.v_eps)  # type: ignore[attr-defined]
+        ):
+            plan = self._current_plan()
         plan.A.dot(x, head)  # e, edot, s, v_r, a_r, L^T s, tau_pd = K_D s, P s, ...
         y = plan.regressor(q, *plan.arguments)
         a_hat, theta = self.a_hat, self.theta_hat
