@@ -6,7 +6,8 @@ Two studies, RobustFEL and the other controllers with their default gains, ``dt 
   ``paper_scenario()``: friction, disturbance) and the Panda (default ``CircleTrajectory``,
   ``robustness_scenario()``), 10 s each; the real-time factor is simulated seconds per
   wall-clock second of the whole ``simulate()`` call (recording, divergence checks and
-  forward kinematics of every sample included), best of ``--repeat`` runs;
+  forward kinematics of every sample included), best of ``--repeat`` runs, the runs of
+  all cases interleaved;
 * **DOF** — every model of :data:`common.MODELS` tracking a joint-space sinusoid
   (``JointTrajectory.sinusoid``, 0.05 rad at 0.5 Hz around the middle of the limits) under
   ``robustness_scenario()``, for ``--dof-duration`` seconds.
@@ -41,45 +42,56 @@ from rfel_pin.trajectories import CircleTrajectory, JointTrajectory
 CONTROLLERS = ("robust_fel", "adaptive_fel", "fel", "computed_torque", "pd")
 
 
-def run_case(
-    robot: Robot,
-    controller: str,
-    trajectory: Any,
-    scenario: Scenario,
-    duration: float,
-    *,
-    repeat: int,
-) -> dict[str, Any]:
-    """Time ``simulate`` (best of ``repeat``), split one more run, and time the floor."""
-    walls = []
-    res = None
+Case = tuple[Robot, str, Any, Scenario]  # robot, controller name, trajectory, scenario
+
+
+def run_cases(cases: Sequence[Case], duration: float, *, repeat: int) -> list[dict[str, Any]]:
+    """Time ``simulate`` for every case, best of ``repeat`` runs, then split one more run of
+    each and time its floor.
+
+    The runs are interleaved, one run of every case per round: a burst of load from the
+    rest of this shared machine then slows one run of several cases instead of every run of
+    one case, and the best of each case's runs comes from ``repeat`` different moments.
+    """
+    walls: list[list[float]] = [[] for _ in cases]
+    results: list[Any] = [None] * len(cases)
     for _ in range(repeat):
-        ctrl = make_controller(controller, robot, dt=scenario.dt)
-        t0 = time.perf_counter()
-        res = simulate(robot, ctrl, trajectory, duration, scenario=scenario, on_divergence="stop")
-        walls.append(time.perf_counter() - t0)
-    assert res is not None
-    steps = res.n_samples
-    substeps = int(res.meta["substeps"])
-    split = _split(robot, controller, trajectory, scenario, duration)
-    floor_ctrl, floor_aba = _floor(robot, controller, trajectory, scenario)
-    wall = min(walls)
-    return {
-        "model": robot.name,
-        "nv": robot.nv,
-        "controller": controller,
-        "status": res.status,
-        "steps": steps,
-        "substeps": substeps,
-        "wall_s": wall,
-        "wall_median_s": float(np.median(walls)),
-        "rtf": res.duration / wall if wall else float("nan"),
-        "step_us": wall / steps * 1e6,
-        "floor_us": floor_ctrl + 4 * substeps * floor_aba,
-        "floor_compute_us": floor_ctrl,
-        "aba_us": floor_aba,
-        **split,
-    }
+        for i, (robot, controller, trajectory, scenario) in enumerate(cases):
+            ctrl = make_controller(controller, robot, dt=scenario.dt)
+            t0 = time.perf_counter()
+            results[i] = simulate(
+                robot, ctrl, trajectory, duration, scenario=scenario, on_divergence="stop"
+            )
+            walls[i].append(time.perf_counter() - t0)
+    rows = []
+    for (robot, controller, trajectory, scenario), case_walls, res in zip(
+        cases, walls, results, strict=True
+    ):
+        steps = res.n_samples
+        substeps = int(res.meta["substeps"])
+        split = _split(robot, controller, trajectory, scenario, duration)
+        floor_ctrl, floor_aba = _floor(robot, controller, trajectory, scenario)
+        wall = min(case_walls)
+        rows.append(
+            {
+                "model": robot.name,
+                "nv": robot.nv,
+                "controller": controller,
+                "scenario": scenario.name,
+                "status": res.status,
+                "steps": steps,
+                "substeps": substeps,
+                "wall_s": wall,
+                "wall_median_s": float(np.median(case_walls)),
+                "rtf": res.duration / wall if wall else float("nan"),
+                "step_us": wall / steps * 1e6,
+                "floor_us": floor_ctrl + 4 * substeps * floor_aba,
+                "floor_compute_us": floor_ctrl,
+                "aba_us": floor_aba,
+                **split,
+            }
+        )
+    return rows
 
 
 def _split(
@@ -140,31 +152,23 @@ def _floor(
 
 def headline(*, repeat: int, duration: float = 10.0) -> list[dict[str, Any]]:
     """The two-link paper scenario and the Panda robustness scenario, every controller."""
-    rows = []
     twolink, panda = common.model("twolink"), common.model("panda")
-    cases = [
+    settings = [
         (twolink, CircleTrajectory.paper(twolink), paper_scenario()),
         (panda, CircleTrajectory(panda), robustness_scenario()),
     ]
-    for robot, traj, sc in cases:
-        for name in CONTROLLERS:
-            row = run_case(robot, name, traj, sc, duration, repeat=repeat)
-            row["scenario"] = sc.name
-            rows.append(row)
-    return rows
+    cases = [(robot, name, traj, sc) for robot, traj, sc in settings for name in CONTROLLERS]
+    return run_cases(cases, duration, repeat=repeat)
 
 
 def dof_study(models: Sequence[str], *, duration: float, repeat: int) -> list[dict[str, Any]]:
     """RobustFEL on every model, joint-space sinusoid, robustness scenario."""
-    rows = []
     sc = robustness_scenario()
-    for key in models:
-        robot = common.model(key)
-        traj = JointTrajectory.sinusoid(robot, 0.05, 0.5)
-        row = run_case(robot, "robust_fel", traj, sc, duration, repeat=repeat)
+    robots = [common.model(key) for key in models]
+    cases = [(r, "robust_fel", JointTrajectory.sinusoid(r, 0.05, 0.5), sc) for r in robots]
+    rows = run_cases(cases, duration, repeat=repeat)
+    for key, row in zip(models, rows, strict=True):
         row["model"] = key
-        row["scenario"] = sc.name
-        rows.append(row)
     return rows
 
 

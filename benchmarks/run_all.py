@@ -147,7 +147,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     sections.append(
         "## 3. The simulator: one step against its floor, and the real-time factor\n\n"
         "RTF = simulated seconds per wall-clock second of the whole `simulate()` call at "
-        f"1 kHz (recording every sample), best of {repeat} runs of {headline_s:g} s. The floor "
+        f"1 kHz (recording every sample), best of {repeat} runs of {headline_s:g} s (one run of "
+        "every case per round, so that a burst of load elsewhere on the machine hits one "
+        "run of several cases, not every run of one). The floor "
         "of a step is the controller's `_compute` plus the `4 x substeps` `pin.aba` calls of "
         "the RK4 plant, each timed alone; the split (controller / plant / rest) comes from "
         "one more run with timers around the controller and the plant.\n\n"

@@ -283,6 +283,23 @@ def test_sinusoid_continuous_joints():
     assert_consistent(traj, np.linspace(0, 2, 9))
 
 
+@pytest.mark.parametrize("name", ["twolink", "panda", "mixed_joints"])
+def test_sinusoid_sample_many_is_sample_stacked(name: str) -> None:
+    """The sinusoid samples a chunk of times at once with exactly the numbers of sample(t)
+    (the simulator samples by chunks), continuous joints (nq != nv) included."""
+    r = robot(name)
+    freq = np.linspace(0.3, 0.9, r.nv)  # one frequency per joint: no period
+    traj = JointTrajectory.sinusoid(r, 0.05, freq)
+    ts = np.arange(0, 3000) * 1e-3 + 0.1234
+    stacked = traj.sample_many(ts)
+    for got, want in zip(stacked, Trajectory.sample_many(traj, ts), strict=True):
+        np.testing.assert_array_equal(got, want)
+    assert [a.shape for a in stacked] == [(3000, r.nq), (3000, r.nv), (3000, r.nv)]
+    assert [a.shape for a in traj.sample_many([])] == [(0, r.nq), (0, r.nv), (0, r.nv)]
+    with pytest.raises(NonFiniteInput, match="^ts must be finite"):
+        traj.sample_many([0.0, np.nan])
+
+
 def test_sinusoid_checks():
     """Negative amplitude, zero frequency and limit violations are refused, naming them."""
     r = robot("twolink")

@@ -14,7 +14,7 @@ from .._validation import FloatArray
 from ..exceptions import InvalidInput, NonFiniteInput, ShapeError
 from ..robot import Robot
 from ._kinematics import configuration, dof_limits, middle_configuration
-from .base import Trajectory, TrajectorySample, check_time
+from .base import Trajectory, TrajectorySample, check_time, check_times
 
 #: Default finite-difference step [s] for a missing ``v_fn`` (and ``a_fn`` given ``v_fn``).
 FD_STEP = 1e-4
@@ -67,6 +67,9 @@ class JointTrajectory(Trajectory):
         self._q_fn, self._v_fn, self._a_fn = q_fn, v_fn, a_fn
         self.fd_step = check.positive("fd_step", fd_step)
         self._model = robot.model
+        # (q_d, v_d, a_d) at an array of times at once, for trajectories that have it
+        # (sinusoid); None: sample_many stacks sample
+        self._stacked: Callable[[FloatArray], TrajectorySample] | None = None
         _checked_output("q_fn", q_fn, robot.nq, robot)
         if v_fn is not None:
             _checked_output("v_fn", v_fn, robot.nv, None)
@@ -130,8 +133,22 @@ class JointTrajectory(Trajectory):
         def a_fn(t: float) -> FloatArray:
             return -amp * omega**2 * np.sin(omega * t)
 
+        def stacked(ts: FloatArray) -> TrajectorySample:
+            # the three callables at every time of ts, one row each: the same operations on
+            # (m, nv) arrays (omega * t, then sin and cos, then the same products)
+            theta = ts[:, None] * omega
+            sin, cos = np.sin(theta), np.cos(theta)
+            delta = amp * sin
+            if vector_space:
+                q = centre + delta
+            else:
+                q = np.array([pin.integrate(model, centre, d) for d in delta]).reshape(-1, model.nq)
+            return TrajectorySample(q, amp * omega * cos, -amp * omega**2 * sin)
+
         period = 1.0 / float(freq[0]) if np.all(freq == freq[0]) else None
-        return cls(robot, q_fn, v_fn, a_fn, period=period)
+        trajectory = cls(robot, q_fn, v_fn, a_fn, period=period)
+        trajectory._stacked = stacked
+        return trajectory
 
     def sample(self, t: float) -> TrajectorySample:
         """``(q_d, v_d, a_d)`` at ``t`` [s] from the callables (or finite differences)."""
@@ -154,6 +171,13 @@ class JointTrajectory(Trajectory):
             a = pin.difference(self._model, q, q_plus) - pin.difference(self._model, q_minus, q)
             a = np.array(a) / h**2
         return TrajectorySample(q, v, a)
+
+    def sample_many(self, ts: Any) -> TrajectorySample:
+        """:meth:`sample` at each time of ``ts`` [s], stacked: shapes ``(m, nq)``, ``(m, nv)``
+        (for :meth:`sinusoid`, computed for all times at once)."""
+        if self._stacked is None:
+            return super().sample_many(ts)
+        return self._stacked(check_times(ts))
 
     def _q(self, t: float) -> FloatArray:
         return np.asarray(self._q_fn(t), dtype=np.float64)
