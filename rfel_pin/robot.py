@@ -125,8 +125,7 @@ class Robot:
         detach them.
         """
         nq, nv = self._nq, self._nv
-        small = nv <= _SCALAR_MAX_DOF
-        self._sl_scalar = small
+        self._sl_scalar = nv <= _SCALAR_MAX_DOF  # the Python-float path, _sl_workspace
         self._sl_workspace = (
             self._model_no_gravity,
             self._zero_v,
