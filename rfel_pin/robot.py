@@ -384,7 +384,9 @@ class Robot:
 
         Raises:
             ShapeError / NonFiniteInput / InvalidInput: naming ``q``, ``v``, ``v_r`` or
-                ``a_r``.
+                ``a_r``.  On more than three joints an infinite input first meets the
+                check's product, so numpy may also warn (``RuntimeWarning: invalid value``)
+                before the error; with warnings as errors the error is still this one.
         """
         # Fast path for float64 ndarrays of the right shapes; any doubt goes to the precise
         # checks, which name the culprit.  This method is on the controllers' hot path.
