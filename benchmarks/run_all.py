@@ -87,7 +87,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     rounds, number = (5, 100) if args.quick else (60, 200)
     passes = 1 if args.quick else 3
-    repeat, headline_s, dof_s = (1, 2.0, 1.0) if args.quick else (5, 10.0, 2.0)
+    # runs of simulate() per case and sweeps per pool, best reported: slow spells of this
+    # shared machine last tens of seconds, so the short runs (a 10 s two-link run takes
+    # 0.25 s) are repeated more often, interleaved, to sample more moments
+    repeat, headline_repeat, sweep_repeat = (1, 1, 1) if args.quick else (5, 15, 7)
+    headline_s, dof_s = (2.0, 1.0) if args.quick else (10.0, 2.0)
     info = common.machine()
     started = time.perf_counter()
     measured: dict[tuple[str, str], float] = {}
@@ -139,7 +143,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
 
     say("simulator ...")
-    head = bench_simulator.headline(repeat=repeat, duration=headline_s)
+    head = bench_simulator.headline(repeat=headline_repeat, duration=headline_s)
     for r in head:
         if r["controller"] == "robust_fel":
             measured[("real-time factor of simulate(), RobustFEL", r["model"])] = r["rtf"]
@@ -147,7 +151,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     sections.append(
         "## 3. The simulator: one step against its floor, and the real-time factor\n\n"
         "RTF = simulated seconds per wall-clock second of the whole `simulate()` call at "
-        f"1 kHz (recording every sample), best of {repeat} runs of {headline_s:g} s (one run of "
+        f"1 kHz (recording every sample), best of {headline_repeat} runs of {headline_s:g} s "
+        f"({repeat} in the DOF study; one run of "
         "every case per round, so that a burst of load elsewhere on the machine hits one "
         "run of several cases, not every run of one). The floor "
         "of a step is the controller's `_compute` plus the `4 x substeps` `pin.aba` calls of "
@@ -166,7 +171,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         say("sweep ...")
         sw_trials = 8 if args.quick else args.sweep_trials
         sw_dur = 1.0 if args.quick else args.sweep_duration
-        sw = bench_sweep.bench(["joblib", "dask"], trials=sw_trials, duration=sw_dur, repeat=repeat)
+        sw = bench_sweep.bench(
+            ["joblib", "dask"], trials=sw_trials, duration=sw_dur, repeat=sweep_repeat
+        )
         # against the fastest single worker of either backend, so that a backend's own
         # overhead on one worker cannot inflate its ratio
         fastest = {w: max(r["trials_per_s"] for r in sw if r["workers"] == w) for w in (1, 2)}
@@ -178,7 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{sw_trials} seeded Monte-Carlo trials (payload 0-2 kg, friction +-50 %, "
             f"disturbance x0-3, initial offset up to 0.02 rad) of RobustFEL on the paper's "
             f"two-link scenario, {sw_dur:g} s each; workers started and warmed before timing "
-            f"(every Dask worker through `client.run`), best of {repeat} sweeps. The rows of "
+            f"(every Dask worker through `client.run`), best of {sweep_repeat} sweeps. The rows of "
             "every run equal the first run's (seeds from `SeedSequence`). The target row divides "
             "the faster 2-worker throughput by the faster 1-worker throughput (joblib's one "
             "worker runs in the calling process; Dask's pays its scheduler round trips).\n\n"
