@@ -456,8 +456,8 @@ def _run_joblib(
 
     rows = []
     # One trial per task: a trial takes 0.1 s or more, so dispatching each costs little, and
-    # joblib's automatic batching would group the short ones and leave a worker idle while
-    # the last batch runs (on 40 trials of 0.12 s on 2 workers, 1.70x instead of 1.88x).
+    # joblib's automatic batching groups trials shorter than its ideal batch (about 0.2 s),
+    # which leaves a worker idle while the last batch runs.
     parallel = Parallel(n_jobs=jobs, backend="loky", return_as="generator", batch_size=1)
     for row in parallel(delayed(run_trial)(t) for t in trials):
         rows.append(row)
