@@ -45,8 +45,9 @@ def friction_columns(w: FloatArray, v_eps: float, out: FloatArray | None = None)
     (an ``(n, 2 n)`` array whose off-diagonal entries are zero) when given."""
     n = len(w)
     out = np.zeros((n, 2 * n)) if out is None else out
-    np.fill_diagonal(out[:, :n], w)
-    np.fill_diagonal(out[:, n:], smooth_sign(w, v_eps))
+    rows = np.arange(n)
+    out[rows, rows] = w  # diag(w)
+    out[rows, rows + n] = smooth_sign(w, v_eps)  # diag(tanh(w / v_eps))
     return out
 
 
@@ -358,7 +359,12 @@ class Robot:
     ) -> FloatArray:
         """:meth:`slotine_li_regressor` without input checks or friction columns, computed in
         ``data`` (a workspace of this robot's model, e.g. a basis's own): the one
-        implementation of the polarization, for per-step code whose inputs were checked."""
+        implementation of the polarization, for per-step code whose inputs were checked.
+
+        With ``v_r`` the very array ``v`` (a regressor on the desired trajectory, ``Y_SL(q_d,
+        v_d, v_d, a_d)``), ``c(v, v)`` is the plain regressor's: one call instead of two."""
+        if v_r is v:
+            return _regressor(self.model, data, q, v, a_r)  # (nv, 10 n_bodies), fresh
         u = (v + v_r) * 0.5  # (nv,) [rad/s]
         d = u - v_r  # (nv,) = (v - v_r) / 2
         # Y(q, u, a_r) - Y_{g=0}(q, d, 0): c(u, u) - c(d, d) = c(v, v_r); g and a_r once

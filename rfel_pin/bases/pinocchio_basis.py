@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .. import compiled
 from .._validation import FloatArray
 from ..exceptions import InvalidInput
 from ..robot import (
@@ -70,6 +71,9 @@ class PinocchioBasis(Basis):
             self.groups["viscous"] = tuple(range(n_rb, n_rb + n))
             self.groups["coulomb"] = tuple(range(n_rb + n, n_rb + 2 * n))
         self._Y = np.zeros((self.n, self.p))  # the returned regressor, reused by each call
+        #: Whether the friction columns are written by :func:`rfel_pin.compiled.with_friction`
+        #: (numba importable); ``False``: by :func:`~rfel_pin.robot.friction_columns`.
+        self.compiled = compiled.AVAILABLE
 
     def classic(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         y = pin.computeJointTorqueRegressor(self.robot.model, self._data, q, v, a)
@@ -86,6 +90,8 @@ class PinocchioBasis(Basis):
         into the basis's own ``(nv, p)`` matrix; ``Y_rigid`` alone without friction."""
         if not self.friction:
             return y_rigid
+        if self.compiled:  # the same, compiled (rfel_pin.compiled, tested equal)
+            return compiled.with_friction(y_rigid, w, self.v_eps, self._Y)
         n_rb, Y = self._n_rb, self._Y
         Y[:, :n_rb] = y_rigid
         friction_columns(w, self.v_eps, out=Y[:, n_rb:])

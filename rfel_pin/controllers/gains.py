@@ -19,7 +19,7 @@ setter would see, raises instead of being silently ignored by derived values.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -48,10 +48,12 @@ class Gain:
     def __set_name__(self, owner: type, name: str) -> None:
         self.name = name
 
-    def __get__(self, obj: Any, objtype: Any = None) -> Any:
-        if obj is None:
-            return self
-        return obj.__dict__[self.name]
+    # No ``__get__`` at run time: a data descriptor without one lets every read go straight to
+    # the instance's ``__dict__`` (Python's attribute lookup), so reading a gain in a control
+    # step costs what reading a plain attribute costs.  (The class attribute is the Gain.)
+    if TYPE_CHECKING:
+
+        def __get__(self, obj: Any, objtype: Any = None) -> Any: ...
 
     def __set__(self, obj: Any, value: Any) -> None:
         obj.__dict__[self.name] = self.validate(obj, value)

@@ -9,9 +9,10 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as check
+from .. import compiled
 from .._validation import FloatArray
 from ..bases import Basis
-from ..exceptions import UnknownName
+from ..exceptions import MissingDependency, UnknownName
 from ..robot import Robot
 from .defaults import inverse_inertia_bound, sampled_gain
 from .gains import Gain
@@ -62,6 +63,9 @@ AS_STATED: dict[str, Any] = {
     "regressor": "measured",
     "noise_width": 0.0,
 }
+
+#: Whether :class:`RobustFEL` runs its compiled step by default (numba importable).
+COMPILED = compiled.AVAILABLE
 
 #: Values of :attr:`RobustFEL.regressor`.
 REGRESSORS = ("desired", "measured")
@@ -152,6 +156,9 @@ class RobustFEL(SlotineLiController):
         noise_width: the layer's least width and the bound's dead zone, in noise levels ``w``
             of ``s`` (>= 0; 0: off); default 16.
         noise_window: averaging time of the noise level [s] (> 0); default 0.05.
+        compiled: run the step compiled (:mod:`~rfel_pin.controllers.compiled`: the same
+            equations, tested equal to 1e-12, about ten times faster on small arms); default
+            on when numba is installed.  ``False``: :meth:`_equations`, the readable form.
     """
 
     name = "robust_fel"
@@ -189,6 +196,7 @@ class RobustFEL(SlotineLiController):
         regressor: str = "desired",
         noise_width: float = 16.0,
         noise_window: float = 0.05,
+        compiled: bool | None = None,
     ) -> None:
         super().__init__(
             robot,
@@ -217,6 +225,10 @@ class RobustFEL(SlotineLiController):
         self.regressor = regressor
         self.noise_width = noise_width
         self.noise_window = noise_window
+        if compiled and not COMPILED:
+            raise MissingDependency("numba", "RobustFEL(compiled=True)", "compiled")
+        self.compiled = COMPILED if compiled is None else bool(compiled)
+        self._no_s_last = np.zeros(0)  # s_last of the compiled step before the first step
         self.reset()
         self._finish_init()
 
@@ -240,6 +252,10 @@ class RobustFEL(SlotineLiController):
             self._inverse_inertia = inverse_inertia_bound(self.P, (self.M_start,))
             self._kd_share = sampled_gain(self.M_start, self.K_D, self.dt)
         self._noise_keep = 1.0 - math.exp(-self.dt / self.noise_window)  # the mean's step
+        # for the compiled step: Gamma as a matrix ((1, 1) for a scalar), Phi's decay factor
+        Gamma = self.Gamma
+        self._Gamma_2d = np.full((1, 1), Gamma) if isinstance(Gamma, float) else Gamma
+        self._decay = math.exp(-self.alpha * self.dt)
 
     def _compute(
         self,
@@ -250,9 +266,19 @@ class RobustFEL(SlotineLiController):
         v_d: FloatArray,
         a_d: FloatArray,
     ) -> FloatArray:
+        """One period: :meth:`_equations`, or with :attr:`compiled` the same equations compiled
+        (:mod:`~rfel_pin.controllers.compiled`, tested equal to them)."""
         if self.M_start is None:
             self.M_start = self.robot.mass_matrix(q)
             self._derive()
+        if self.compiled:
+            return self._compiled_step(q, v, q_d, v_d, a_d)
+        return self._equations(q, v, q_d, v_d, a_d)
+
+    def _equations(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
+    ) -> FloatArray:
+        """Theorem 1's step as the paper writes it, on checked inputs (see :meth:`_compute`)."""
         # filtered error and reference signals: s = edot + Lambda e, v_r, a_r, each (nv,)
         e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_d, v_d, a_d)
         # the learned model: Y theta = M a_r + C(q, v) v_r + g (+ friction), Y is (nv, p),
@@ -284,13 +310,44 @@ class RobustFEL(SlotineLiController):
             a_dot = self.gamma * s_out * Y_rho - self.sigma * self.a_hat
             self.a_hat = np.maximum(self.a_hat + self.dt * a_dot, 0.0)
         # the boundary layer: Phi_dot = -alpha Phi, exactly over dt
-        self.Phi = self.Phi * math.exp(-self.alpha * self.dt)
+        self.Phi = self.Phi * self._decay  # exp(-alpha dt)
 
         self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
         self.tau_pd, self.tau_nn, self.tau_r, self.tau = tau_pd, tau_nn, tau_r, tau
         self.rho_hat, self.s_norm, self.Phi_eff = rho_hat, s_norm, Phi_eff
         self.steps += 1
         return tau
+
+    def _compiled_step(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
+    ) -> FloatArray:
+        """:meth:`_equations` through :func:`rfel_pin.compiled.robust_fel_step`."""
+        nv = self.robot.nv
+        e, e_dot = self._errors(q, v, q_d, v_d)
+        references = np.empty((3, nv))  # [s; v_r; a_r]
+        compiled.reference_signals(e, e_dot, v_d, a_d, self.Lambda, references)
+        s, v_r, a_r = references
+        if self.regressor == "desired":
+            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
+        else:
+            Y = self.basis.slotine_li(q, v, v_r, a_r)
+        s_last = self._no_s_last if self.s_last is None else self.s_last
+        cap = self.boundary_cap() if self.sampled_boundary else 0.0
+        torques = np.empty((4, nv))  # [tau_pd; tau_nn; tau_r; tau]
+        theta_hat, a_hat = np.empty_like(self.theta_hat), np.empty(3)
+        self.rho_hat, self.s_norm, self.Phi_eff, self.noise_power, self.Phi = (
+            compiled.robust_fel_step(
+                e, e_dot, s, Y, self.K_D, self.P, self.theta_hat, self.theta0, self._Gamma_2d,
+                self.sigma_theta, self.a_hat, self.gamma, self.sigma, self.Phi, self.Phi_min,
+                cap, self.noise_width, self.noise_power, self._noise_keep, s_last, self._decay,
+                self.dt, self.saturated, torques, theta_hat, a_hat,
+            )
+        )  # fmt: skip
+        self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s
+        self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
+        self.tau_pd, self.tau_nn, self.tau_r, self.tau = torques
+        self.steps += 1
+        return self.tau
 
     def effective_layer(self, rho_hat: float) -> float:
         """The boundary layer (19) is evaluated in: ``Phi``, floored at ``Phi_min``, at

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as check
+from .. import compiled
 from .._validation import FloatArray
 from ..robot import COULOMB_SMOOTHING, Robot
 
@@ -114,6 +115,10 @@ class Plant:
             self.torque_limit = None
         else:
             self.torque_limit = _per_joint("torque_limit", torque_limit, n, positive=True)
+        #: Whether :meth:`advance` runs the compiled RK4 (a vector-space arm, numba importable);
+        #: ``False`` runs :func:`rk4_step`, the readable form it is tested equal to.
+        self.compiled = compiled.AVAILABLE and robot.nq == robot.nv
+        self._force, self._stages, self._no_disturbance = np.empty(n), np.empty((6, n)), np.zeros(n)
 
     def friction(self, v: FloatArray) -> FloatArray:
         """``f(v) = F_v v + F_c tanh(v / v_eps)`` [N m], shape ``(nv,)`` (the smoothed sign of
@@ -151,9 +156,40 @@ class Plant:
             return self.acceleration(q, v, tau, t)
 
         h = dt / substeps
+        if self.compiled:  # the same RK4 through rfel_pin.compiled, tested equal
+            return self._advance_compiled(q, v, tau, t, h, substeps)
         for k in range(substeps):
             q, v = rk4_step(self.model, qdd, q, v, t + k * h, h)
         return q, v
+
+    def _advance_compiled(
+        self, q: FloatArray, v: FloatArray, tau: FloatArray, t: float, h: float, substeps: int
+    ) -> tuple[FloatArray, FloatArray]:
+        """:meth:`advance` on a vector-space arm (``q + dt v`` is ``pin.integrate``): the stages
+        of :func:`rk4_step` with :meth:`acceleration`'s force and the state sums compiled
+        (:mod:`rfel_pin.compiled`)."""
+        model, data, aba = self.model, self.data, pin.aba
+        F_v, F_c, v_eps, force = self.friction_v, self.friction_c, self.v_eps, self._force
+        q2, v2, q3, v3, q4, v4 = self._stages  # scratch, (nv,) each
+        for k in range(substeps):
+            t0, d = t + k * h, self._disturbance  # d(t) at every stage, as rk4_step calls it
+            compiled.plant_torque(tau, F_v, F_c, v_eps, v, d(t0), force)
+            a1 = aba(model, data, q, v, force)
+            compiled.rk4_stage(q, v, v, a1, 0.5 * h, q2, v2)
+            compiled.plant_torque(tau, F_v, F_c, v_eps, v2, d(t0 + 0.5 * h), force)
+            a2 = aba(model, data, q2, v2, force)
+            compiled.rk4_stage(q, v, v2, a2, 0.5 * h, q3, v3)
+            compiled.plant_torque(tau, F_v, F_c, v_eps, v3, d(t0 + 0.5 * h), force)
+            a3 = aba(model, data, q3, v3, force)
+            compiled.rk4_stage(q, v, v3, a3, h, q4, v4)
+            compiled.plant_torque(tau, F_v, F_c, v_eps, v4, d(t0 + h), force)
+            a4 = aba(model, data, q4, v4, force)
+            q, v = compiled.rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
+        return q, v
+
+    def _disturbance(self, t: float) -> FloatArray:
+        """``d(t)`` [N m], zeros without a disturbance."""
+        return self._no_disturbance if self.disturbance is None else self.disturbance(t)
 
     def stiffness(self, q: FloatArray) -> float:
         """Largest rate [1/s] of the friction dynamics at ``q``: ``lambda_max(M^-1 D)``.

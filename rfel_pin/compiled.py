@@ -1,0 +1,198 @@
+"""Compiled forms (numba) of the per-period hot spots, each behind its readable original.
+
+Issue 12 measured where a control period spends its time: the readable code makes dozens of
+numpy calls per period on vectors of a few entries, and each costs about a microsecond
+whatever the size.  Each function here is the compiled twin of one readable function, which
+stays the reference and the documentation; ``tests/test_compiled.py`` runs both on the same
+inputs (over every option they take) and requires them equal to 1e-12:
+
+* :func:`robust_fel_step`: :meth:`RobustFEL._equations
+  <rfel_pin.controllers.RobustFEL._equations>` after the regressor, i.e. (10), (15),
+  (19)-(21) and the layer's decay (the regressor ``Y`` itself is Pinocchio's);
+* :func:`reference_signals`: :meth:`SlotineLiController.reference_signals
+  <rfel_pin.controllers.learning.SlotineLiController.reference_signals>`;
+* :func:`with_friction`: the friction columns of :func:`rfel_pin.robot.friction_columns`
+  appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does.
+
+numba is a dependency of the package.  Where it cannot be imported, :data:`AVAILABLE` is false
+and every caller runs its readable form.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba ships with the package's dependencies
+    numba = None  # type: ignore[assignment]
+
+#: Whether the compiled forms can be used here (numba importable).
+AVAILABLE = numba is not None
+
+
+def _jit(function: Any) -> Any:
+    """``numba.njit(cache=True)``: compiled at the first call, then loaded from numba's cache."""
+    return numba.njit(cache=True)(function) if AVAILABLE else function
+
+
+@_jit
+def _mat_vec(A, x):
+    """``A x`` for an ``(n, m)`` matrix and an ``(m,)`` vector."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@_jit
+def _dot(x, y):
+    """``x^T y``."""
+    acc = 0.0
+    for i in range(x.shape[0]):
+        acc += x[i] * y[i]
+    return acc
+
+
+@_jit
+def reference_signals(e, e_dot, v_d, a_d, Lambda, out):
+    """``out = [s; v_r; a_r]`` ``(3, nv)``: ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``,
+    ``a_r = a_d + Lambda edot``, from ``e`` [rad], ``edot`` [rad/s], ``v_d`` and ``a_d``."""
+    for i in range(e.shape[0]):
+        lam_e, lam_e_dot = 0.0, 0.0  # (Lambda e)_i, (Lambda edot)_i
+        for j in range(e.shape[0]):
+            lam_e += Lambda[i, j] * e[j]
+            lam_e_dot += Lambda[i, j] * e_dot[j]
+        out[0, i] = e_dot[i] + lam_e
+        out[1, i] = v_d[i] + lam_e
+        out[2, i] = a_d[i] + lam_e_dot
+
+
+@_jit
+def with_friction(y_rigid, w, v_eps, out):
+    """``out = [y_rigid, diag(w), diag(tanh(w / v_eps))]``; ``out`` is ``(n, n_rb + 2 n)`` with
+    zeros off the two diagonals (a basis's own buffer)."""
+    n, n_rb = y_rigid.shape
+    for i in range(n):
+        for j in range(n_rb):
+            out[i, j] = y_rigid[i, j]
+        out[i, n_rb + i] = w[i]
+        out[i, n_rb + n + i] = math.tanh(w[i] / v_eps)
+    return out
+
+
+@_jit
+def robust_fel_step(
+    e,
+    e_dot,
+    s,
+    Y,
+    K_D,
+    P,
+    theta_hat,
+    theta0,
+    Gamma,
+    sigma_theta,
+    a_hat,
+    gamma,
+    sigma,
+    Phi,
+    Phi_min,
+    cap,
+    noise_width,
+    noise_power,
+    noise_keep,
+    s_last,
+    decay,
+    dt,
+    saturated,
+    torques,
+    theta_next,
+    a_next,
+):
+    """One period of RobustFEL after the regressor ``Y`` ``(nv, p)``, in the order of
+    ``RobustFEL._equations``.
+
+    ``Gamma`` is ``(p, p)``, or ``(1, 1)`` for a scalar gain; ``s_last`` is empty before the
+    first step; ``cap`` is the sampled boundary cap (0 when off).  Writes ``torques = [tau_pd;
+    tau_nn; tau_r; tau]`` [N m] ``(4, nv)`` and the next ``theta_hat`` and ``a_hat`` into
+    ``theta_next`` ``(p,)`` and ``a_next`` ``(3,)``; returns the floats ``rho_hat, s_norm,
+    Phi_eff, noise_power`` and the next ``Phi``.  (Arrays are written into the caller's, not
+    returned: numba's boxing of a returned array costs more than the arithmetic here.)
+    """
+    tau_pd = _mat_vec(K_D, s)  # K_D s
+    tau_nn = _mat_vec(Y, theta_hat)  # Y theta_hat
+    # (15) the bound estimate, ebar = [e; edot]
+    e_bar_norm = math.sqrt(_dot(e, e) + _dot(e_dot, e_dot))
+    y_rho = np.array([1.0, e_bar_norm, e_bar_norm * e_bar_norm])  # Y_rho (3,)
+    rho_hat = _dot(y_rho, a_hat)
+    # (19) in the P-norm, in a layer no thinner than Phi_eff
+    P_s = _mat_vec(P, s)
+    s_norm = math.sqrt(_dot(s, P_s))
+    if s_last.shape[0] == s.shape[0]:  # the noise level of s (RobustFEL.measure_noise)
+        d = s - s_last
+        noise_power += noise_keep * (_dot(_mat_vec(P, d), d) - noise_power)
+    noise = math.sqrt(0.5 * noise_power)
+    Phi_eff = max(max(Phi, Phi_min, rho_hat * noise_width * noise), rho_hat * rho_hat * cap)
+    if rho_hat * s_norm > Phi_eff:
+        k_r = rho_hat / s_norm
+    elif Phi_eff > 0.0:
+        k_r = rho_hat * rho_hat / Phi_eff
+    else:
+        k_r = 0.0
+    # (10) the torque, with tau_r = k_r P s
+    for i in range(s.shape[0]):
+        tau_r = k_r * P_s[i]
+        torques[0, i], torques[1, i], torques[2, i] = tau_pd[i], tau_nn[i], tau_r
+        torques[3, i] = tau_pd[i] + tau_nn[i] + tau_r
+    theta_next[:] = theta_hat
+    a_next[:] = a_hat
+    if not saturated:
+        # (20) with the optional leak: theta_hat_dot = Gamma (Y^T s - sigma_theta theta_tilde)
+        gradient = _mat_vec(Y.T, s)  # (p,)
+        if sigma_theta != 0.0:
+            gradient = gradient - sigma_theta * (theta_hat - theta0)
+        rate = Gamma[0, 0] * gradient if Gamma.shape[0] == 1 else _mat_vec(Gamma, gradient)
+        theta_next[:] = theta_hat + dt * rate
+        # (21)/(28) on ||s||_P less its noise band, kept >= 0
+        s_out = max(s_norm - noise_width * noise, 0.0)
+        a_dot = gamma * s_out * y_rho - sigma * a_hat
+        a_next[:] = np.maximum(a_hat + dt * a_dot, 0.0)
+    return rho_hat, s_norm, Phi_eff, noise_power, Phi * decay
+
+
+@_jit
+def plant_torque(tau, F_v, F_c, v_eps, v, d, out):
+    """``out = tau - f(v) + d`` [N m] with ``f(v) = F_v v + F_c tanh(v / v_eps)``: the
+    generalized force of (9) that :meth:`Plant.acceleration
+    <rfel_pin.simulation.Plant.acceleration>` hands to the articulated-body algorithm."""
+    for i in range(v.shape[0]):
+        out[i] = tau[i] - (F_v[i] * v[i] + F_c[i] * math.tanh(v[i] / v_eps)) + d[i]
+
+
+@_jit
+def rk4_stage(q, v, u, a, c, q_out, v_out):
+    """An RK4 stage's state on a vector-space arm: ``q_out = q + c u``, ``v_out = v + c a``."""
+    for i in range(v.shape[0]):
+        q_out[i] = q[i] + c * u[i]
+        v_out[i] = v[i] + c * a[i]
+
+
+@_jit
+def rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
+    """The RK4 step's result on a vector-space arm, as :func:`rfel_pin.simulation.plant.rk4_step`
+    sums it: ``q + h/6 (v + 2 v2 + 2 v3 + v4)``, ``v + h/6 (a1 + 2 a2 + 2 a3 + a4)``; one
+    ``(2, nv)`` array ``[q; v]``."""
+    n = v.shape[0]
+    out = np.empty((2, n))
+    w = h / 6.0
+    for i in range(n):
+        out[0, i] = q[i] + w * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+        out[1, i] = v[i] + w * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+    return out

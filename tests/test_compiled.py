@@ -1,0 +1,172 @@
+"""The compiled fast paths (rfel_pin.compiled) equal their readable originals to 1e-12.
+
+Each test runs the readable form (``compiled=False``) and the compiled one on the same inputs:
+RobustFEL's step over every option that changes its arithmetic, the friction columns of the
+Pinocchio basis, and the plant's RK4 with friction, disturbance and substeps.  The readable
+forms are the oracle; the kernels never check themselves.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from rfel_pin import compiled, load_robot
+from rfel_pin.bases import PinocchioBasis
+from rfel_pin.controllers import RobustFEL
+from rfel_pin.controllers.robust import AS_STATED
+from rfel_pin.simulation import Plant
+from rfel_pin.simulation.disturbance import paper_disturbance
+from rfel_pin.trajectories import CircleTrajectory
+
+pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed")
+
+RTOL = 1e-12
+
+
+def close(a: Any, b: Any, what: str) -> None:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = max(1.0, float(np.abs(b).max())) if b.size else 1.0
+    assert np.abs(a - b).max(initial=0.0) <= RTOL * scale, what
+
+
+OPTIONS = {
+    "defaults": {},
+    "measured regressor": {"regressor": "measured"},
+    "as stated": AS_STATED,
+    "matrix Gamma and leaks": {"Gamma": "matrix", "sigma_theta": 0.3, "sigma": 0.5},
+    "floors": {"Phi_min": 0.05, "noise_width": 4.0, "noise_window": 0.01, "boundary_gain": 0.2},
+    "weights": {"P": "vector", "Lambda": "vector", "K_D": "vector", "a0": (0.5, 0.1, 0.02)},
+}
+
+
+def _options(robot: Any, options: dict[str, Any], p: int) -> dict[str, Any]:
+    out = dict(options)
+    rng = np.random.default_rng(3)
+    if out.get("Gamma") == "matrix":
+        A = rng.standard_normal((p, p))
+        out["Gamma"] = 0.05 * (A @ A.T / p + np.eye(p))
+    for name in ("P", "Lambda", "K_D"):
+        if out.get(name) == "vector":
+            out[name] = rng.uniform(0.5, 3.0, robot.nv) * (20.0 if name != "P" else 1.0)
+    return out
+
+
+@pytest.mark.parametrize("arm", ["twolink", "panda"])
+@pytest.mark.parametrize("case", list(OPTIONS))
+def test_robust_fel_step_compiled_equals_readable(arm: str, case: str) -> None:
+    """80 steps on a noisy state near the circle, saturation reported on some: every signal
+    and estimate of the compiled step equals the readable one's."""
+    robot = load_robot(arm)
+    traj = CircleTrajectory.paper(robot) if arm == "twolink" else CircleTrajectory(robot)
+    probe = RobustFEL(robot, dt=1e-3)
+    options = _options(robot, OPTIONS[case], probe.basis.p)
+    readable = RobustFEL(robot, dt=1e-3, compiled=False, **options)
+    fast = RobustFEL(robot, dt=1e-3, compiled=True, **options)
+    rng = np.random.default_rng(7)
+    for k in range(80):
+        t = k * 1e-3
+        q_d, v_d, a_d = traj.sample(t)
+        q = q_d + 2e-3 * rng.standard_normal(robot.nq)
+        v = v_d + 5e-2 * rng.standard_normal(robot.nv)
+        tau_r, tau_f = readable.step(t, q, v, q_d, v_d, a_d), fast.step(t, q, v, q_d, v_d, a_d)
+        close(tau_f, tau_r, f"tau at step {k}")
+        for name in ("tau_pd", "tau_nn", "tau_r", "e", "e_dot", "s", "v_r", "a_r"):
+            close(getattr(fast, name), getattr(readable, name), f"{name} at step {k}")
+        for name in ("theta_hat", "a_hat", "rho_hat", "Phi", "Phi_eff", "s_norm"):
+            close(getattr(fast, name), getattr(readable, name), f"{name} at step {k}")
+        close(fast.noise_power, readable.noise_power, f"noise_power at step {k}")
+        saturated = k % 9 in (4, 5)
+        readable.report_saturation(saturated)
+        fast.report_saturation(saturated)
+    assert fast.steps == readable.steps == 80
+    assert np.abs(fast.theta_hat - fast.theta0).max() > 1e-9  # the weights did learn
+
+
+def test_robust_fel_compiled_on_a_continuous_joint(tmp_path: Any) -> None:
+    """A continuous joint (nq != nv): the error goes through Pinocchio's difference, then the
+    same kernels."""
+    import urdf_models as um
+
+    path = tmp_path / "chain.urdf"
+    path.write_text(um.continuous_chain(3))
+    robot = load_robot(path)
+    assert robot.nq != robot.nv
+    traj = CircleTrajectory(robot)
+    readable = RobustFEL(robot, dt=1e-3, compiled=False)
+    fast = RobustFEL(robot, dt=1e-3, compiled=True)
+    for k in range(30):
+        q_d, v_d, a_d = traj.sample(k * 1e-3)
+        v = v_d + 0.01
+        close(
+            fast.step(k * 1e-3, q_d, v, q_d, v_d, a_d),
+            readable.step(k * 1e-3, q_d, v, q_d, v_d, a_d),
+            "tau",
+        )
+    close(fast.theta_hat, readable.theta_hat, "theta_hat")
+
+
+def test_changed_gain_reaches_the_compiled_step() -> None:
+    """A gain changed between steps (alpha: the layer's decay factor is derived from it) acts
+    on the compiled step as on the readable one."""
+    robot = load_robot("twolink")
+    traj = CircleTrajectory.paper(robot)
+    ctrls = [RobustFEL(robot, dt=1e-3, compiled=c) for c in (False, True)]
+    q_d, v_d, a_d = traj.sample(0.1)
+    for c in ctrls:
+        c.step(0.1, q_d + 1e-3, v_d, q_d, v_d, a_d)
+        c.alpha = 40.0
+        c.Gamma = 0.5
+        c.step(0.101, q_d + 1e-3, v_d, q_d, v_d, a_d)
+    assert ctrls[0].Phi == pytest.approx(ctrls[1].Phi, rel=RTOL)
+    close(ctrls[1].theta_hat, ctrls[0].theta_hat, "theta_hat")
+
+
+def test_friction_columns_compiled_equal_readable() -> None:
+    robot = load_robot("panda")
+    readable, fast = PinocchioBasis(robot, friction=True), PinocchioBasis(robot, friction=True)
+    readable.compiled = False
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q, v, v_r, a_r = (rng.standard_normal(robot.nv) for _ in range(4))
+        close(fast.slotine_li(q, v, v_r, a_r), readable.slotine_li(q, v, v_r, a_r).copy(), "Y")
+        close(fast.classic(q, v, a_r), readable.classic(q, v, a_r).copy(), "Y classic")
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+@pytest.mark.parametrize("arm", ["twolink", "panda"])
+def test_plant_compiled_rk4_equals_rk4_step(arm: str, substeps: int) -> None:
+    """The compiled RK4 equals :func:`rk4_step` with viscous and Coulomb friction and a
+    disturbance, over 50 control periods."""
+    robot = load_robot(arm)
+    n = robot.nv
+    disturbance = paper_disturbance() if n == 2 else (lambda t: np.sin(3.0 * t + np.arange(n)))
+    plants = [
+        Plant(robot, friction_v=2.0, friction_c=1.5, disturbance=disturbance) for _ in range(2)
+    ]
+    plants[0].compiled = False
+    assert plants[1].compiled
+    rng = np.random.default_rng(5)
+    q0 = robot.neutral() + 0.2 * rng.standard_normal(robot.nq)
+    states = [(q0.copy(), np.zeros(n)) for _ in range(2)]
+    for k in range(50):
+        tau = 5.0 * rng.standard_normal(n)
+        states = [
+            p.advance(q, v, tau, k * 1e-3, 1e-3, substeps)
+            for p, (q, v) in zip(plants, states, strict=True)
+        ]
+        close(states[1][0], states[0][0], f"q at period {k}")
+        close(states[1][1], states[0][1], f"v at period {k}")
+    assert np.abs(states[0][1]).max() > 1e-2  # the arm moved
+
+
+def test_compiled_refused_without_numba(monkeypatch: pytest.MonkeyPatch) -> None:
+    from rfel_pin.controllers import robust
+    from rfel_pin.exceptions import MissingDependency
+
+    monkeypatch.setattr(robust, "COMPILED", False)
+    with pytest.raises(MissingDependency, match="numba"):
+        RobustFEL(load_robot("twolink"), dt=1e-3, compiled=True)
+    assert not RobustFEL(load_robot("twolink"), dt=1e-3).compiled
