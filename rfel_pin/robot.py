@@ -306,7 +306,8 @@ class Robot:
         return np.array(pin.aba(self.model, self.data, q, v, tau))
 
     def regressor(self, q: Any, v: Any, a: Any, *, friction: bool = False) -> FloatArray:
-        """Joint-torque regressor Y(q, v, a) with ``Y @ parameters() == rnea(q, v, a)``.
+        """Joint-torque regressor Y(q, v, a) with ``Y @ parameters() == rnea(q, v, a)``, shape
+        ``(nv, 10 n_bodies)`` (``(nv, 10 n_bodies + 2 nv)`` with friction).
 
         With ``friction=True`` the columns ``[diag(v), diag(sgn v)]`` of
         :meth:`friction_regressor` are appended.
@@ -325,7 +326,8 @@ class Robot:
         friction: bool = False,
         friction_velocity: str = "reference",
     ) -> FloatArray:
-        """Slotine–Li regressor: ``Y_SL @ pi == M(q) a_r + C(q, v) v_r + g(q)`` exactly.
+        """Slotine–Li regressor: ``Y_SL @ pi == M(q) a_r + C(q, v) v_r + g(q)`` exactly, shape
+        ``(nv, 10 n_bodies)`` (``(nv, 10 n_bodies + 2 nv)`` with friction).
 
         Two Pinocchio regressor calls, by polarization of the symmetric bilinear form
         ``c(v, w) = C(q, v) w`` (docs/math.md §8), the second one
@@ -401,13 +403,13 @@ class Robot:
         return np.array(self.ee_pose(q).translation)
 
     def ee_jacobian(self, q: Any) -> FloatArray:
-        """End-effector Jacobian, ``6 x nv``, linear rows first, in the world-aligned frame."""
+        """End-effector Jacobian, shape ``(6, nv)``, linear rows first, in the world-aligned
+        frame (also ``(6, 1)`` on a one-joint arm, where Pinocchio returns a ``(6,)`` vector)."""
         q = check.vector("q", q, self.nq)
-        return np.array(
-            pin.computeFrameJacobian(
-                self.model, self.data, q, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
-            )
+        jac = pin.computeFrameJacobian(
+            self.model, self.data, q, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
+        return np.array(jac, dtype=float).reshape(6, self._nv)
 
     def ee_jdot_qdot(self, q: Any, v: Any) -> FloatArray:
         """``Jdot(q, v) v``: the end-effector classical acceleration at zero joint acceleration.

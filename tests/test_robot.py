@@ -458,3 +458,58 @@ def test_copied_robot_regressors_follow_new_inputs(
         np.testing.assert_array_equal(
             twin.slotine_li_regressor(*args), robot.slotine_li_regressor(*args)
         )
+
+
+# ---------------------------------------------------------------------------- a one-joint arm
+def _tip_pendulum(tmp_path: object) -> Robot:
+    """A 1-DOF pendulum about world ``y`` whose end effector ``tip`` hangs 0.4 m below the
+    axis (written here; the frame is off the axis so the position Jacobian is non-zero)."""
+    from pathlib import Path
+
+    import urdf_models as um
+
+    from rfel_pin import load_robot
+
+    tip = (
+        '  <joint name="tip_weld" type="fixed"><parent link="swing_link"/>'
+        '<child link="tip"/><origin xyz="0 0 -0.4"/></joint>\n  <link name="tip"/>'
+    )
+    body = um.Body("swing", axis=(0.0, 1.0, 0.0), com=(0.0, 0.0, -0.4))
+    path = um.write(Path(str(tmp_path)) / "tip_pendulum.urdf", um.arm("tip", [body], tip))
+    return load_robot(path, ee_frame="tip")
+
+
+def test_one_joint_arm_kinematics_have_the_documented_shapes(tmp_path: object) -> None:
+    """On nv = 1, ee_jacobian is (6, 1) (Pinocchio alone gives (6,)): its linear column is the
+    central difference of ee_position, its angular column the joint axis (0, 1, 0); Jdot v
+    is (6,) and matches the second difference; the pose helpers keep their shapes."""
+    robot = _tip_pendulum(tmp_path)
+    assert (robot.nq, robot.nv) == (1, 1)
+    h = 1e-5
+    for angle in (-1.2, 0.0, 0.3, 2.0):
+        q, v = np.array([angle]), np.array([0.7])
+        jac = robot.ee_jacobian(q)
+        assert jac.shape == (6, 1)
+        x0 = robot.ee_position(q)
+        x_plus, x_minus = robot.ee_position(q + h * v), robot.ee_position(q - h * v)
+        np.testing.assert_allclose(jac[:3, 0], (x_plus - x_minus) / (2 * h * v[0]), atol=1e-8)
+        np.testing.assert_allclose(jac[3:, 0], [0.0, 1.0, 0.0], atol=1e-12)
+        # the tip is 0.4 m from the axis: |J_lin| = 0.4 m/rad
+        assert np.linalg.norm(jac[:3, 0]) == pytest.approx(0.4, rel=1e-12)
+        jdot_v = robot.ee_jdot_qdot(q, v)
+        assert jdot_v.shape == (6,)
+        np.testing.assert_allclose(jdot_v[:3], (x_plus - 2 * x0 + x_minus) / h**2, atol=1e-4)
+        assert x0.shape == (3,) and robot.ee_pose(q).homogeneous.shape == (4, 4)
+    assert robot.mass_matrix(q).shape == (1, 1) and robot.coriolis_matrix(q, v).shape == (1, 1)
+
+
+def test_circle_on_a_one_joint_arm_is_refused_with_a_typed_error(tmp_path: object) -> None:
+    """The Cartesian circle refuses a 1-DOF arm whose tip sweeps a plane with a typed
+    UnreachableTrajectory (no bare numpy error from the kinematics)."""
+    from rfel_pin import CircleTrajectory
+    from rfel_pin.exceptions import UnreachableTrajectory
+
+    robot = _tip_pendulum(tmp_path)
+    with pytest.raises(UnreachableTrajectory, match="no default circle found"):
+        CircleTrajectory(robot)
+
