@@ -313,7 +313,7 @@ class Robot:
         :meth:`friction_regressor` are appended.
         """
         q, v, a = self._qva(q, v, a)
-        y = _regressor(self.model, self.data, q, v, a)
+        y = np.reshape(_regressor(self.model, self.data, q, v, a), (self._nv, -1))  # 1-D at nv = 1
         return np.hstack([y, friction_columns(v, COULOMB_SMOOTHING)]) if friction else y
 
     def slotine_li_regressor(
@@ -349,7 +349,7 @@ class Robot:
         v = check.vector("v", v, self._nv)
         v_r = check.vector("v_r", v_r, self._nv)
         a_r = check.vector("a_r", a_r, self._nv)
-        y = self.slotine_li_unchecked(self.data, q, v, v_r, a_r)
+        y = self.slotine_li_unchecked(self.data, q, v, v_r, a_r).reshape(self._nv, -1)
         if not friction:
             return y
         w = friction_velocity_of(friction_velocity, v, v_r)

@@ -513,3 +513,23 @@ def test_circle_on_a_one_joint_arm_is_refused_with_a_typed_error(tmp_path: objec
     with pytest.raises(UnreachableTrajectory, match="no default circle found"):
         CircleTrajectory(robot)
 
+
+def test_one_joint_arm_regressors_are_matrices(tmp_path: object) -> None:
+    """On nv = 1 the regressors are (1, 10) and (1, 12) with friction (Pinocchio alone gives
+    a (10,) vector, and the friction columns could not be appended), and still reproduce
+    rnea and M a_r + C v_r + g + F_v w + F_c tanh(w / v_eps) computed here."""
+    robot = _tip_pendulum(tmp_path)
+    pi = robot.parameters()
+    fv, fc = 0.3, 0.2
+    pi_f = np.concatenate([pi, [fv], [fc]])
+    for q, v, a, v_r, a_r in states(robot, n=4):
+        y, y_f = robot.regressor(q, v, a), robot.regressor(q, v, a, friction=True)
+        assert y.shape == (1, 10) and y_f.shape == (1, 12)
+        np.testing.assert_allclose(y @ pi, robot.rnea(q, v, a), atol=TOL)
+        f = fv * v + fc * np.tanh(v / COULOMB_SMOOTHING)
+        np.testing.assert_allclose(y_f @ pi_f, robot.rnea(q, v, a) + f, atol=TOL)
+        y_sl = robot.slotine_li_regressor(q, v, v_r, a_r, friction=True)
+        assert y_sl.shape == (1, 12) and robot.slotine_li_regressor(q, v, v_r, a_r).shape == (1, 10)
+        expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ v_r + robot.gravity(q)
+        f_r = fv * v_r + fc * np.tanh(v_r / COULOMB_SMOOTHING)
+        np.testing.assert_allclose(y_sl @ pi_f, expected + f_r, atol=TOL)
