@@ -115,6 +115,8 @@ class Robot:
         # kinematics of ``model`` (placements, joints) would need a new Robot.
         self._model_no_gravity = model.copy()
         self._model_no_gravity.gravity = pin.Motion.Zero()
+        # the ModelAudit of load_robot (set by it), carried to the robots derived by _like
+        self._audit: Any = None
 
     # ------------------------------------------------------------------ sizes and limits
     @property
@@ -251,7 +253,11 @@ class Robot:
             if p[0] <= 0:
                 raise InvalidInput(f"pi: body {j} must have a positive mass; got {p[0]}")
             model.inertias[j] = pin.Inertia.FromDynamicParameters(p)
-        return self._like(model, name or self.name)
+        change = (
+            "inertial parameters replaced by with_parameters (the link table above shows the "
+            "URDF's masses and inertias, not this robot's)"
+        )
+        return self._like(model, name or self.name, change)
 
     def with_payload(self, mass: float, offset: Any = (0.0, 0.0, 0.0)) -> Robot:
         """A copy with a point mass [kg] at ``offset`` [m] in the end-effector frame."""
@@ -263,10 +269,16 @@ class Robot:
             placement = frame.placement * pin.SE3(np.eye(3), offset)
             point = pin.Inertia(mass, np.zeros(3), np.zeros((3, 3)))
             model.inertias[frame.parentJoint] += placement.act(point)
-        return self._like(model, self.name)
+        change = (
+            f"payload of {mass:g} kg added by with_payload at {offset.tolist()} m in the "
+            f"end-effector frame {self.ee_frame!r}"
+        )
+        return self._like(model, self.name, change if mass > 0 else None)
 
-    def _like(self, model: pin.Model, name: str) -> Robot:
-        return Robot(
+    def _like(self, model: pin.Model, name: str, change: str | None) -> Robot:
+        """A robot on ``model`` (a changed copy of this one's) with this one's geometry, end
+        effector and source, and its audit plus a note of ``change`` (when not ``None``)."""
+        robot = Robot(
             model,
             self.visual_model,
             self.collision_model,
@@ -274,6 +286,9 @@ class Robot:
             name=name,
             source=self.source,
         )
+        if self._audit is not None:
+            robot._audit = self._audit.derived(name, change)
+        return robot
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: Any) -> FloatArray:
@@ -435,8 +450,10 @@ class Robot:
     def audit(self) -> Any:
         """The :class:`~rfel_pin.loading.ModelAudit` made by :func:`~rfel_pin.load_robot`
         (``print(robot.audit())`` shows it as one block), or ``None`` for a robot wrapped
-        from a Pinocchio model."""
-        return getattr(self, "_audit", None)
+        from a Pinocchio model.  Robots derived by :meth:`with_parameters` and
+        :meth:`with_payload` (e.g. a scenario's plant) carry their original's audit, with a
+        note of what they changed."""
+        return self._audit
 
     @property
     def urdf_damping(self) -> FloatArray:

@@ -261,3 +261,36 @@ def test_joint_named_like_a_link_can_be_locked(tmp_path: Path) -> None:
     assert robot.joint_names == ["j1", "j2"] and robot.ee_frame == "gripper"
     assert "gripper" in robot.audit().locked
     assert "gripper" in robot.frame_names and not any("~" in f for f in robot.frame_names)
+
+
+# ---------------------------------------------------------------------------- derived robots
+def test_derived_robots_carry_the_audit_with_a_note_of_the_change(tmp_path: Path) -> None:
+    """Every Robot built from another (with_parameters, with_payload, a scenario's perturbed
+    plant, pickling, deepcopy) gives the original's findings, plus one note naming what it
+    changed; the original's audit is left as it was."""
+    import copy
+    import pickle
+
+    bodies = [um.Body("j1"), um.Body("j2", inertia=(0.01, 0.01, 0.05))]  # 0.01 + 0.01 < 0.05
+    robot = _quiet_load(um.write(tmp_path / "suspect.urdf", um.arm("suspect", bodies)))
+    original = robot.audit()
+    before = list(original.findings)
+    assert [f.subject for f in original.warnings] == ["link 'j2_link'"]
+
+    def added(derived: object) -> list[str]:
+        audit = derived.audit()  # type: ignore[attr-defined]
+        assert audit is not None and audit.findings[: len(before)] == before
+        assert audit.warnings == original.warnings and audit.locked == original.locked
+        return [f.message for f in audit.findings[len(before) :]]
+
+    heavy = robot.with_parameters(2 * robot.parameters(), name="heavy")
+    (note,) = added(heavy)
+    assert "with_parameters" in note and heavy.audit().robot == "heavy"
+    (note,) = added(robot.with_payload(1.5))
+    assert "1.5 kg" in note and "with_payload" in note
+    assert added(robot.with_payload(0.0)) == []  # nothing changed, nothing noted
+    true = Scenario(parameter_error=0.2, payload=0.5).true_robot(robot, seed=3)
+    assert [n.split(" ")[0] for n in added(true)] == ["inertial", "payload"]
+    assert added(pickle.loads(pickle.dumps(robot))) == []
+    assert added(copy.deepcopy(robot)) == []
+    assert original.findings == before and original.robot == "suspect"

@@ -16,6 +16,7 @@ returns it; ``print(robot.audit())`` shows it as one block).  Findings have a se
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -109,6 +110,16 @@ class ModelAudit:
             "searched": list(self.searched),
             "findings": [vars(f) for f in self.findings],
         }
+
+    def derived(self, robot: str, change: str | None) -> ModelAudit:
+        """The audit of a robot derived from this one (:meth:`~rfel_pin.Robot.with_parameters`,
+        :meth:`~rfel_pin.Robot.with_payload`): a copy named ``robot`` with the same findings,
+        and a note of ``change`` when it is not ``None``."""
+        out = copy.deepcopy(self)
+        out.robot = robot
+        if change is not None:
+            out.findings.append(Finding("note", "derived robot", change))
+        return out
 
     def summary(self) -> str:
         """One line: counts of errors and warnings, or "clean"."""

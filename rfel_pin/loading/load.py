@@ -158,7 +158,7 @@ def load_robot(
             stacklevel=2,
         )
     robot = Robot(model, visual, collision, ee_frame=frame, name=name, source=source)
-    robot._audit = audit  # type: ignore[attr-defined]
+    robot._audit = audit
     return robot
 
 
