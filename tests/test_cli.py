@@ -565,3 +565,56 @@ def test_cli_sweep_viz_modules_are_short_and_import_no_private_names() -> None:
     for path in AREA:
         assert len(path.read_text(encoding="utf-8").splitlines()) < 500, path
         assert _private_imports(path) == [], path
+
+
+# ---------------------------------------------------------------------------- sweep: the study
+def test_cli_sweep_compares_controllers_with_set_scenario_fields(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """`--grid controller=...` runs each controller, `--set` reaches every trial's plant (the
+    CSV equals the library sweep on the same scenario written out), and several `--metric`
+    names give one summary column each; no numeric grid key, so no figure."""
+    from rfel_pin.simulation import paper_scenario
+    from rfel_pin.sweep import sweep
+
+    code, out, err = run(
+        capsys,
+        *("sweep", "twolink", "--grid", "controller=RobustFEL,pd", "--grid", "sensing=encoder16"),
+        *("--set", "friction_v=0.5", "--set", "friction_c=0", "--no-disturbance"),
+        *("--duration", "0.3", "--backend", "serial", "--quiet", "--out", str(tmp_path)),
+        *("--metric", "rms_joint_true_last,command_tv_per_step"),
+    )
+    assert code == 0, err
+    assert "| median rms_joint_true_last | median command_tv_per_step |" in out
+    assert "friction_v=0.5" in out and "no figure" in out
+    with open(tmp_path / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    study = paper_scenario(disturbance=False).with_(friction_v=0.5, friction_c=0.0)
+    expected = sweep(
+        "twolink",
+        grid={"controller": ["RobustFEL", "pd"], "sensing": ["encoder16"]},
+        scenario=study.with_(duration=0.3),
+        backend="serial",
+    )
+    assert [r["controller"] for r in rows] == ["RobustFEL", "pd"]
+    for row, ref in zip(rows, expected.rows, strict=True):
+        assert float(row["rms_joint_true_last"]) == ref["rms_joint_true_last"]
+        assert float(row["command_tv_per_step"]) == ref["command_tv_per_step"]
+
+
+@pytest.mark.parametrize(
+    ("option", "words"),
+    [
+        (["--metric", "rms_cart_last,nope"], "unknown name 'nope'"),
+        (["--set", "nope=1"], "Scenario field"),
+        (["--grid", "controller=pd,nope"], "unknown controller 'nope'"),
+    ],
+)
+def test_cli_sweep_bad_metric_set_or_controller_is_a_usage_error(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, option: list[str], words: str
+) -> None:
+    """A bad --metric name, --set field or controller of the grid exits 2 naming it."""
+    code, _, err = run(
+        capsys, "sweep", "twolink", "--duration", "0.1", "--out", str(tmp_path), *option
+    )
+    assert code == 2 and words in err, err

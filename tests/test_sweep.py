@@ -253,3 +253,97 @@ def test_cli_sweep_bad_grid_is_a_usage_error(
     code = cli.main(["sweep", "twolink", "--grid", "gamma", "--out", str(tmp_path)])
     _, err = capsys.readouterr()
     assert code == 2 and "KEY=V1,V2" in err
+
+
+# ---------------------------------------------------------------------------- the sensing study
+REPO = Path(__file__).resolve().parent.parent
+STUDY_PLANT = paper_scenario(disturbance=False).with_(friction_v=0.5, friction_c=0.0)
+
+
+def _study_loop() -> Any:
+    """benchmarks/sensing_study.py as a module (by path: sys.path stays as it is)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "_bench_sensing_study", REPO / "benchmarks" / "sensing_study.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_sensing_sweep_gives_the_study_loops_figures() -> None:
+    """A sweep over controllers and two deterministic sensings (encoder16; franka without its
+    noise, jitter and ripple, so with its 1.6 ms actuator lag) gives the figures of the
+    study's own hand-written loop (benchmarks/sensing_study.py, an independent implementation
+    around Controller.step): the true-error RMS, the commanded torque's TV per step (which
+    the lag makes differ from the applied torque's) and the largest estimates."""
+    from rfel_pin.simulation.sensing import PRESETS
+
+    lagged = PRESETS["franka"].with_(position_noise=0.0, jitter=0.0, torque_ripple=0.0)
+    res = sweep(
+        "twolink",
+        grid={"controller": ["RobustFEL", "pd"], "sensing": ["encoder16", lagged]},
+        scenario=STUDY_PLANT,
+        duration=2.0,
+        backend="serial",
+    )
+    study = _study_loop()
+    assert [r["controller"] for r in res.rows] == ["RobustFEL"] * 2 + ["pd"] * 2  # as given
+    for row, name in zip(res.rows, ["robust_fel"] * 2 + ["pd"] * 2, strict=True):
+        ref = study.user_loop("twolink", row["sensing"], name, 2.0)
+        assert row["status"] == "completed" and row["dt"] == 1e-3
+        assert row["rms_joint_true_last"] == pytest.approx(ref.rms, rel=1e-3)
+        assert row["command_tv_per_step"] == pytest.approx(ref.tv, rel=1e-3)
+        if row["sensing"] is lagged:  # the lag smooths the applied torque
+            assert row["torque_tv_per_step"] < 0.9 * row["command_tv_per_step"]
+        if name == "robust_fel":
+            assert row["max_theta_drift"] == pytest.approx(ref.theta, rel=1e-9)
+            assert row["max_a_hat"] == pytest.approx(ref.a, rel=1e-9)
+        else:  # PD learns no estimate
+            assert math.isnan(row["max_theta_drift"]) and math.isnan(row["max_a_hat"])
+
+
+def test_sensing_preset_runs_at_its_own_period_unless_the_grid_sets_dt() -> None:
+    """The ur preset (stated for 2 ms) runs at 2 ms on a 1 ms scenario; with dt also in the
+    grid the preset and dt disagree and the trial is an error row naming the period; an
+    unknown controller of the grid is refused when the sweep is built."""
+    trials = build_trials("twolink", grid={"sensing": ["exact", "ur"]}, duration=0.2)
+    assert [t.scenario.dt for t in trials] == [1e-3, 2e-3]
+    res = sweep("twolink", "pd", grid={"sensing": ["ur"]}, duration=0.2, backend="serial")
+    assert res.rows[0]["dt"] == 2e-3 and res.rows[0]["samples"] == 101
+    clash = sweep(
+        "twolink", "pd", grid={"sensing": ["ur"], "dt": [1e-3]}, duration=0.1, backend="serial"
+    )
+    assert clash.rows[0]["status"] == "error" and "control period" in clash.rows[0]["message"]
+    with pytest.raises(UnknownName, match="controller"):
+        build_trials("twolink", grid={"controller": ["robust_fel", "nope"]})
+
+
+def test_summary_of_several_metrics_has_a_column_each() -> None:
+    """summary([m1, m2]) has one median column per metric, with (min to max) over trials."""
+    rows = [
+        {"point": 0, "trial": j, "a": 1.0, "diverged": False, "status": "completed", "x": x, "y": y}
+        for j, (x, y) in enumerate([(1.0, 5.0), (3.0, 6.0), (2.0, math.nan)])
+    ]
+    table = SweepResult(rows, {"grid": ["a"]}).summary(["x", "y"])
+    assert table.splitlines()[0] == "| a | trials | diverged | errors | median x | median y |"
+    assert table.splitlines()[2] == "| 1.0 | 3 | 0 | 0 | 2 (1 to 3) | 5.5 (5 to 6) |"
+    with pytest.raises(UnknownName, match="metric"):
+        SweepResult(rows, {"grid": ["a"]}).summary(["x", "z"])
+
+
+def test_docs_sensing_sweep_table_is_what_its_command_prints(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The table of docs/sensing.md section 8 is what its command writes to sweep.md now."""
+    text = (REPO / "docs" / "sensing.md").read_text()
+    block = text.split("<!-- sensing-sweep:begin -->")[1].split("<!-- sensing-sweep:end -->")[0]
+    command = block.split("Made by `rfel-pin ")[1].split("`")[0].split()
+    assert command[:2] == ["sweep", "twolink"]
+    assert cli.main([*command, "--quiet", "--out", str(tmp_path)]) == 0, capsys.readouterr().err
+    fresh = (tmp_path / "sweep.md").read_text().strip()
+    table = "\n".join(line for line in block.splitlines() if line.startswith("|"))
+    assert fresh == table

@@ -117,6 +117,22 @@ def grid(text: str) -> tuple[str, list[Any]]:
     return key, [gain_value(v) for v in items]
 
 
+def names(choices: tuple[str, ...]) -> Any:
+    """The type of a comma-separated list of names, each one of ``choices``."""
+
+    def parse(text: str) -> list[str]:
+        items = [t.strip() for t in text.split(",")]
+        bad = [t for t in items if t not in choices]
+        if bad or not items:
+            raise argparse.ArgumentTypeError(
+                f"unknown name {bad[0] if bad else text!r}; choose one or more (comma-"
+                f"separated) of {', '.join(choices)}"
+            )
+        return items
+
+    return parse
+
+
 # ---------------------------------------------------------------------- shared options
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
     """The options of ``simulate``, ``compare`` and ``sweep``: robot, timing, plant."""

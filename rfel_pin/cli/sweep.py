@@ -1,7 +1,8 @@
 """``rfel-pin sweep ROBOT``: :func:`rfel_pin.sweep.sweep` from the command line.
 
 Writes ``sweep.csv`` (one row per trial), ``sweep.md`` (the per-grid-point summary) and
-``sweep.png`` / ``sweep.svg`` (the metric against the first swept value) into ``--out``.
+``sweep.png`` / ``sweep.svg`` (the first metric against the first numeric swept value) into
+``--out``.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from .. import tables
 from .._atomic import atomic_write
 from ..exceptions import InvalidInput
 from .arguments import (
@@ -19,6 +21,7 @@ from .arguments import (
     count,
     gain,
     grid,
+    names,
 )
 from .common import EXIT_OK, load_robot_quietly, progress_bar, scenario_from_args
 from .parser import Help, wrap
@@ -26,10 +29,16 @@ from .parser import Help, wrap
 _EPILOG = """examples:
   rfel-pin sweep twolink --grid gamma=10,50,200 --trials 8 --monte-carlo --duration 4
   rfel-pin sweep panda --grid K_D=1,3,10 --trials 4 --backend dask --scheduler tcp://10.0.0.5:8786
+  rfel-pin sweep twolink --grid controller=robust_fel,computed_torque,pd \\
+      --grid sensing=exact,encoder16,franka,ur --set friction_v=0.5 --set friction_c=0 \\
+      --no-disturbance --duration 30 --metric rms_joint_true_last,command_tv_per_step
 
 Grid values are numbers (or words), one sweep dimension per --grid; a key that is a scenario
-field (payload, disturbance_scale, parameter_error, ...) sets the plant, any other key is a
-controller argument.  Trial j of every grid point gets the same seeded Monte-Carlo draws.
+field (payload, disturbance_scale, parameter_error, sensing, ...) sets the plant, the key
+controller compares controllers (replacing --controller), any other key is a controller
+argument.  A sensing preset that states a control period (ur: 2 ms) runs at it.  Trial j of
+every grid point gets the same seeded Monte-Carlo draws.  The last example is the sensing
+study of docs/sensing.md.
 """
 
 
@@ -67,6 +76,15 @@ def register(sub: Any) -> None:
         help="a controller argument common to every trial (repeatable)",
     )
     p.add_argument(
+        "--set",
+        type=gain,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a scenario field common to every trial, e.g. friction_v=0.5 (repeatable; "
+        "fields of rfel_pin.Scenario)",
+    )
+    p.add_argument(
         "--trials", type=count, default=1, metavar="N", help="trials per grid point (default: 1)"
     )
     p.add_argument(
@@ -86,7 +104,12 @@ def register(sub: Any) -> None:
         help="with --backend dask: a scheduler, e.g. tcp://host:8786 (default: a local cluster)",
     )
     p.add_argument(
-        "--metric", choices=METRICS, default="rms_cart_last", help="(default: rms_cart_last)"
+        "--metric",
+        type=names(METRICS),
+        default=["rms_cart_last"],
+        metavar="NAME[,NAME...]",
+        help=f"the summarised metric(s), one column each: {', '.join(METRICS)} (the first is "
+        f"plotted; default: rms_cart_last)",
     )
     p.add_argument(
         "--out",
@@ -111,6 +134,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InvalidInput(f"--grid: each key once; got {', '.join(keys)}")
     robot = load_robot_quietly(args.robot)
     scenario = scenario_from_args(args, robot)
+    if args.set:
+        changes = dict(args.set)
+        named = ", ".join(f"{k}={tables.plain(v)}" for k, v in changes.items())
+        scenario = scenario.with_(**changes, name=f"{scenario.name}, {named}")
     kwargs = dict(args.gain)
     if args.basis is not None:
         kwargs["basis"] = args.basis
@@ -141,10 +168,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     written = [result.to_csv(args.out / "sweep.csv")]
     written.append(atomic_write(args.out / "sweep.md", table + "\n"))
     if args.plot and keys:
-        for suffix in (".png", ".svg"):
+        numeric = [k for k in keys if result.column(k).dtype != object]  # the figure's x axis
+        for suffix in (".png", ".svg") if numeric else ():
             path = args.out / f"sweep{suffix}"
-            result.figure(keys[0], args.metric, path=path)
+            result.figure(numeric[0], args.metric[0], path=path)
             written.append(path)
+        if not numeric:
+            print(f"\nno figure: no grid key has numbers ({', '.join(keys)}); the table is all")
     print()
     for path in written:
         print(f"wrote {path}")

@@ -152,6 +152,34 @@ class SimulationResult:
             "max_tau": float(np.abs(self.tau).max()),
         }
 
+    def sensing_metrics(self, last: float | None = None) -> dict[str, float]:
+        """The figures of the sensing study (docs/sensing.md), beside :meth:`metrics`.
+
+        Args:
+            last: length of the final window [s]; default the trajectory period, else 2 s.
+
+        Returns:
+            ``rms_joint_true_last`` [rad]: RMS over the final window of the true joint error
+            ``||q_d - q||`` of the engine's state (``e`` is the controller's, from its
+            estimated state; on an arm with ``nq != nv``, which takes exact sensing only,
+            ``e`` is used); ``torque_tv_per_step`` [N m]: mean ``||tau_k+1 - tau_k||_1`` of
+            the applied torque over the run; ``command_tv_per_step`` [N m]: the same of the
+            commanded torque ``tau_pd + tau_nn + tau_r`` (before the actuator and the
+            clipping).  "Per step" is per recorded sample: per control step at
+            ``record_every = 1``.
+        """
+        if self.n_samples < 2:
+            raise InvalidInput("metrics need at least two samples")
+        w = self.window(last if last is not None else (self.period or 2.0))
+        same_size = self.q.shape[1] == self.e.shape[1]
+        error = np.linalg.norm(self.q_d - self.q if same_size else self.e, axis=1)  # (N,) [rad]
+        command = self.tau_pd + self.tau_nn + self.tau_r  # (N, nv) [N m]: every controller's
+        return {
+            "rms_joint_true_last": float(np.sqrt(np.mean(error[w] ** 2))),
+            "torque_tv_per_step": float(np.abs(np.diff(self.tau, axis=0)).sum(axis=1).mean()),
+            "command_tv_per_step": float(np.abs(np.diff(command, axis=0)).sum(axis=1).mean()),
+        }
+
     # ------------------------------------------------------------------ files
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the result to ``.npz`` (all arrays + meta) or ``.csv`` (one row per sample).

@@ -9,6 +9,12 @@
     res.to_csv("out/sweep.csv")
     res.figure("gamma", path="out/sweep.png")
 
+    # the sensing study of docs/sensing.md: controllers x sensing presets
+    res = sweep("twolink", grid={"controller": ["robust_fel", "computed_torque", "pd"],
+                                 "sensing": ["exact", "encoder16", "franka", "ur"]},
+                scenario=Scenario(friction_v=0.5, duration=30.0))
+    print(res.summary(["rms_joint_true_last", "command_tv_per_step"]))
+
 The package in three parts: :mod:`~rfel_pin.sweep.trials` (what one trial is, how the
 trials of a sweep and their seeded draws are built, and the worker that runs one),
 :mod:`~rfel_pin.sweep.backends` (serial, joblib, Dask) and :mod:`~rfel_pin.sweep.result`
@@ -55,9 +61,12 @@ def sweep(
 
     Args:
         robot: registry name or URDF path (each worker loads it once).
-        controller: short name of :data:`~rfel_pin.controllers.CONTROLLERS`.
+        controller: short (or class) name of :data:`~rfel_pin.controllers.CONTROLLERS`.
         grid: values to sweep, ``{name: [v1, v2, ...]}``; the cartesian product is run.
-            Scenario fields go to the scenario, other names to the controller.
+            Scenario fields go to the scenario (``sensing``: presets of docs/sensing.md,
+            each at its own control period), ``controller`` compares controllers (it then
+            replaces the ``controller`` argument; the other controller arguments go to each
+            of them), other names to the controller.
         trials: Monte-Carlo trials per grid point.
         monte_carlo: ranges of the random payload, friction, disturbance and initial offset
             (:class:`MonteCarlo`); ``None`` perturbs nothing (trials then differ by the
@@ -104,12 +113,13 @@ def sweep(
         controller_kwargs=controller_kwargs,
     )
     jobs = n_jobs or os.cpu_count() or 1
+    compared = (grid or {}).get("controller")
     t0 = time.perf_counter()
     rows = run_trials(todo, backend, jobs, scheduler, progress or _no_progress)
     wall = time.perf_counter() - t0
     meta = {
         "robot": os.fspath(robot),
-        "controller": controller,
+        "controller": list(compared) if compared is not None else controller,
         "grid": list(grid or {}),
         "trials": trials,
         "seed": seed,

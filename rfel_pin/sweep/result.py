@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,8 +20,8 @@ class SweepResult:
 
     Attributes:
         rows: ``index``, ``point``, ``trial``, the grid values, the Monte-Carlo draws,
-            ``seed``, ``status``, ``diverged``, ``samples``, ``message`` and
-            :data:`~rfel_pin.sweep.METRICS`.
+            ``seed``, ``dt`` (the trial's control period [s]), ``status``, ``diverged``,
+            ``samples``, ``message`` and :data:`~rfel_pin.sweep.METRICS`.
         meta: robot, controller, grid keys, trials, seed, backend, ``n_jobs``, ``wall_s``
             (wall-clock time of the runs) and ``simulated_s`` (total simulated time).
     """
@@ -63,24 +64,40 @@ class SweepResult:
         atomic_write(path, text.encode())
         return path
 
-    def summary(self, metric: str = "rms_cart_last") -> str:
+    def summary(self, metric: str | Sequence[str] = "rms_cart_last") -> str:
         """A Markdown table: per grid point, the median / min / max of ``metric`` over its
-        completed trials, and how many trials diverged."""
+        completed trials, and how many trials diverged or failed (``status`` ``"error"``,
+        e.g. a gain a controller does not take).
+
+        With several metrics (a list of more than one), one column per metric: its median,
+        followed by ``(min to max)`` when a grid point has more than one completed trial.
+        """
+        names = [metric] if isinstance(metric, str) else list(metric)
+        for name in names:
+            if name not in self.columns:
+                raise UnknownName("metric", name, self.columns)
         keys = self.meta.get("grid", [])
-        head = [*keys, "trials", "diverged", f"median {metric}", "min", "max"]
+        if len(names) == 1:
+            head = [*keys, "trials", "diverged", f"median {names[0]}", "min", "max"]
+        else:
+            head = [*keys, "trials", "diverged", "errors", *(f"median {n}" for n in names)]
         lines = []
         for _, rows in itertools.groupby(self.rows, key=lambda r: r["point"]):
             group = list(rows)
-            vals = np.array([r[metric] for r in group if not r["diverged"]], dtype=float)
-            vals = vals[np.isfinite(vals)]
-            stats = (
-                [f"{np.median(vals):.4g}", f"{vals.min():.4g}", f"{vals.max():.4g}"]
-                if vals.size
-                else ["-", "-", "-"]
-            )
             values = [str(tables.plain(group[0][k])) for k in keys]
             diverged = sum(1 for r in group if r["diverged"])
-            lines.append([*values, str(len(group)), str(diverged), *stats])
+            counts = [str(len(group)), str(diverged)]
+            if len(names) == 1:
+                vals = _completed(group, names[0])
+                stats = (
+                    [f"{np.median(vals):.4g}", f"{vals.min():.4g}", f"{vals.max():.4g}"]
+                    if vals.size
+                    else ["-", "-", "-"]
+                )
+                lines.append([*values, *counts, *stats])
+                continue
+            errors = sum(1 for r in group if r["status"] == "error")
+            lines.append([*values, *counts, str(errors), *(_cell(group, n) for n in names)])
         return tables.markdown(head, lines, cell=str)
 
     def figure(
@@ -110,3 +127,19 @@ class SweepResult:
             f"SweepResult({m.get('controller')!r} on {m.get('robot')!r}: {len(self)} trials, "
             f"{self.n_diverged} diverged, backend={m.get('backend')!r})"
         )
+
+
+def _completed(group: list[dict[str, Any]], name: str) -> np.ndarray:
+    """The finite values of ``name`` over the trials of ``group`` that did not diverge."""
+    vals = np.array([r[name] for r in group if not r["diverged"]], dtype=float)
+    return vals[np.isfinite(vals)]
+
+
+def _cell(group: list[dict[str, Any]], name: str) -> str:
+    """``median`` or ``median (min to max)`` of ``name`` over ``group``; ``-`` if none."""
+    vals = _completed(group, name)
+    if not vals.size:
+        return "-"
+    if vals.size == 1:
+        return f"{vals[0]:.4g}"
+    return f"{np.median(vals):.4g} ({vals.min():.4g} to {vals.max():.4g})"

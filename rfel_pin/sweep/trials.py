@@ -3,8 +3,9 @@
 Each trial is a small picklable :class:`Trial` (robot name or URDF path, controller name and
 arguments, scenario, duration, seeds, initial offset) run by :func:`run_trial`: the worker
 loads the robot (once per process), builds the default trajectory of the arm, simulates it
-with :func:`~rfel_pin.comparison.run_controller` (a diverged run stops and keeps its samples)
-and returns one row of metrics with the run's status.
+with :func:`~rfel_pin.comparison.run_controller` (a diverged run stops and keeps its samples),
+watching the learned estimates with :class:`EstimateMaxima`, and returns one row of metrics
+with the run's status.
 
 **Reproducibility.**  Every random number of trial ``j`` comes from
 ``numpy.random.SeedSequence(seed, spawn_key=(j,))``: the Monte-Carlo draws are made when the
@@ -32,9 +33,12 @@ from ..exceptions import InvalidInput, RfelError, UnknownName
 from ..robot import Robot
 from ..simulation import Scenario
 from ..simulation.scenario import check_seed, default_scenario
+from ..simulation.sensing import as_sensing
 
-#: Metric columns of a row (:meth:`~rfel_pin.simulation.SimulationResult.metrics`), NaN when a
-#: run has fewer than two samples.
+#: Metric columns of a row (:meth:`~rfel_pin.simulation.SimulationResult.metrics` and
+#: :meth:`~rfel_pin.simulation.SimulationResult.sensing_metrics`, then the largest
+#: ``||theta_hat - theta0||`` and ``||a_hat||`` over the run, NaN for a controller that learns
+#: no such estimate), NaN when a run has fewer than two samples.
 METRICS = (
     "rms_joint",
     "rms_joint_last",
@@ -47,6 +51,11 @@ METRICS = (
     "torque_tv_last",
     "tau_r_tv_per_step",
     "max_tau",
+    "rms_joint_true_last",
+    "torque_tv_per_step",
+    "command_tv_per_step",
+    "max_theta_drift",
+    "max_a_hat",
 )
 
 _SCENARIO_FIELDS = frozenset(f.name for f in fields(Scenario))
@@ -131,6 +140,36 @@ def _trajectory(spec: str, robot: Robot) -> Any:
     return _TRAJECTORIES[spec]
 
 
+class EstimateMaxima:
+    """An observer of one run: the largest ``||theta_hat - theta0||`` and ``||a_hat||`` over
+    its steps (NaN for a controller without ``theta0`` / ``a0``), read after each step."""
+
+    def __init__(self, controller: Any) -> None:
+        self.controller = controller
+        self.theta0 = getattr(controller, "theta0", None)
+        self.a0 = getattr(controller, "a0", None)
+        self.theta = math.nan if self.theta0 is None else 0.0
+        self.a = math.nan if self.a0 is None else 0.0
+
+    def on_start(self, robot: Robot, trajectory: Any, duration: float, dt: float) -> None:
+        pass
+
+    def on_step(self, k: int, t: float, q: Any, x: Any, x_d: Any) -> None:
+        c = self.controller
+        if self.theta0 is not None:
+            d = c.theta_hat - self.theta0
+            self.theta = max(self.theta, math.sqrt(d @ d))
+        if self.a0 is not None:
+            self.a = max(self.a, math.sqrt(c.a_hat @ c.a_hat))
+
+    def on_end(self, result: Any) -> None:
+        pass
+
+    def values(self) -> dict[str, float]:
+        """``max_theta_drift`` and ``max_a_hat``."""
+        return {"max_theta_drift": self.theta, "max_a_hat": self.a}
+
+
 def run_trial(trial: Trial) -> dict[str, Any]:
     """Run one :class:`Trial`; returns its row: the trial's values, ``status`` and metrics.
 
@@ -144,6 +183,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     row.update(trial.params)
     row.update(trial.draws)
     row["seed"] = trial.seed
+    row["dt"] = trial.scenario.dt
     metrics = dict.fromkeys(METRICS, math.nan)
     try:
         robot = _robot(trial.robot)
@@ -154,6 +194,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
         q0 = traj.q_start
         if trial.q_offset:
             q0 = robot.integrate(q0, np.asarray(trial.q_offset, dtype=float))
+        estimates = EstimateMaxima(ctrl)
         res = run_controller(
             robot,
             ctrl,
@@ -162,12 +203,13 @@ def run_trial(trial: Trial) -> dict[str, Any]:
             duration=trial.duration,
             seed=trial.seed,
             q0=q0,
+            observers=[estimates],
         )
     except RfelError as exc:
         row.update(status="error", diverged=False, samples=0, message=str(exc), **metrics)
         return row
     if res.n_samples >= 2:
-        metrics.update(res.metrics())
+        metrics.update(res.metrics(), **res.sensing_metrics(), **estimates.values())
     row.update(
         status=res.status,
         diverged=res.status == "diverged",
@@ -206,13 +248,14 @@ def build_trials(
     :func:`~rfel_pin.simulation.scenario.default_scenario` of the arm.
 
     A grid key that is a :class:`~rfel_pin.simulation.Scenario` field (``payload``,
-    ``disturbance_scale``, ``parameter_error``, ...) sets the scenario; any other key is a
-    controller argument (``gamma``, ``K_D``, ``Lambda``, ...).
+    ``disturbance_scale``, ``parameter_error``, ``sensing``, ...) sets the scenario; the key
+    ``controller`` (short or class names) sets the controller of each point instead of
+    ``controller``; any other key is a controller argument (``gamma``, ``K_D``, ...).  A
+    ``sensing`` value of the grid whose preset states a control period (``"ur"``: 2 ms)
+    runs at that period unless the grid sets ``dt`` too, as the presets' delays count
+    periods of it.
     """
-    from ..controllers import CONTROLLERS
-
-    if controller not in CONTROLLERS:
-        raise UnknownName("controller", controller, CONTROLLERS)
+    controller = _controller_name(controller)
     spec = os.fspath(robot)
     loaded = _robot(spec)
     base = default_scenario(loaded) if scenario is None else scenario
@@ -232,7 +275,13 @@ def build_trials(
     for p, values in enumerate(points):
         params = dict(zip(keys, values, strict=True))
         sc_changes = {k: v for k, v in params.items() if k in _SCENARIO_FIELDS}
-        kwargs = {**fixed, **{k: v for k, v in params.items() if k not in _SCENARIO_FIELDS}}
+        if "sensing" in sc_changes and "dt" not in sc_changes:
+            preset_dt = as_sensing(sc_changes["sensing"]).dt
+            if preset_dt is not None:
+                sc_changes["dt"] = preset_dt
+        point_controller = _controller_name(params.get("controller", controller))
+        mine = _SCENARIO_FIELDS | {"controller"}
+        kwargs = {**fixed, **{k: v for k, v in params.items() if k not in mine}}
         point_scenario = base.with_(**sc_changes) if sc_changes else base
         for j, (sim_seed, offset, draws) in enumerate(draws_of):
             out.append(
@@ -241,7 +290,7 @@ def build_trials(
                     point=p,
                     trial=j,
                     robot=spec,
-                    controller=controller,
+                    controller=point_controller,
                     controller_kwargs=kwargs,
                     scenario=_perturbed(point_scenario, draws),
                     duration=duration,
@@ -252,6 +301,19 @@ def build_trials(
                 )
             )
     return out
+
+
+def _controller_name(name: Any) -> str:
+    """A controller's short name, from its short or class name (``"RobustFEL"``)."""
+    from ..controllers import CONTROLLERS
+
+    if isinstance(name, str):
+        if name in CONTROLLERS:
+            return name
+        for short, cls in CONTROLLERS.items():
+            if name == cls.__name__:
+                return short
+    raise UnknownName("controller", name, CONTROLLERS)
 
 
 def _range(name: str, value: Any) -> tuple[float, float]:
