@@ -116,6 +116,8 @@ class Robot:
         # kinematics of ``model`` (placements, joints) would need a new Robot.
         self._model_no_gravity = model.copy()
         self._model_no_gravity.gravity = pin.Motion.Zero()
+        # the ModelAudit of load_robot (set by it), carried to the robots derived by _like
+        self._audit: Any = None
 
     # ------------------------------------------------------------------ sizes and limits
     @property
@@ -252,7 +254,11 @@ class Robot:
             if p[0] <= 0:
                 raise InvalidInput(f"pi: body {j} must have a positive mass; got {p[0]}")
             model.inertias[j] = pin.Inertia.FromDynamicParameters(p)
-        return self._like(model, name or self.name)
+        change = (
+            "inertial parameters replaced by with_parameters (the link table above shows the "
+            "URDF's masses and inertias, not this robot's)"
+        )
+        return self._like(model, name or self.name, change)
 
     def with_payload(self, mass: float, offset: Any = (0.0, 0.0, 0.0)) -> Robot:
         """A copy with a point mass [kg] at ``offset`` [m] in the end-effector frame."""
@@ -264,10 +270,16 @@ class Robot:
             placement = frame.placement * pin.SE3(np.eye(3), offset)
             point = pin.Inertia(mass, np.zeros(3), np.zeros((3, 3)))
             model.inertias[frame.parentJoint] += placement.act(point)
-        return self._like(model, self.name)
+        change = (
+            f"payload of {mass:g} kg added by with_payload at {offset.tolist()} m in the "
+            f"end-effector frame {self.ee_frame!r}"
+        )
+        return self._like(model, self.name, change if mass > 0 else None)
 
-    def _like(self, model: pin.Model, name: str) -> Robot:
-        return Robot(
+    def _like(self, model: pin.Model, name: str, change: str | None) -> Robot:
+        """A robot on ``model`` (a changed copy of this one's) with this one's geometry, end
+        effector and source, and its audit plus a note of ``change`` (when not ``None``)."""
+        robot = Robot(
             model,
             self.visual_model,
             self.collision_model,
@@ -275,6 +287,9 @@ class Robot:
             name=name,
             source=self.source,
         )
+        if self._audit is not None:
+            robot._audit = self._audit.derived(name, change)
+        return robot
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: Any) -> FloatArray:
@@ -307,13 +322,14 @@ class Robot:
         return np.array(pin.aba(self.model, self.data, q, v, tau))
 
     def regressor(self, q: Any, v: Any, a: Any, *, friction: bool = False) -> FloatArray:
-        """Joint-torque regressor Y(q, v, a) with ``Y @ parameters() == rnea(q, v, a)``.
+        """Joint-torque regressor Y(q, v, a) with ``Y @ parameters() == rnea(q, v, a)``, shape
+        ``(nv, 10 n_bodies)`` (``(nv, 10 n_bodies + 2 nv)`` with friction).
 
         With ``friction=True`` the columns ``[diag(v), diag(sgn v)]`` of
         :meth:`friction_regressor` are appended.
         """
         q, v, a = self._qva(q, v, a)
-        y = _regressor(self.model, self.data, q, v, a)
+        y = np.reshape(_regressor(self.model, self.data, q, v, a), (self._nv, -1))  # 1-D at nv = 1
         return np.hstack([y, friction_columns(v, COULOMB_SMOOTHING)]) if friction else y
 
     def slotine_li_regressor(
@@ -326,7 +342,8 @@ class Robot:
         friction: bool = False,
         friction_velocity: str = "reference",
     ) -> FloatArray:
-        """Slotine–Li regressor: ``Y_SL @ pi == M(q) a_r + C(q, v) v_r + g(q)`` exactly.
+        """Slotine–Li regressor: ``Y_SL @ pi == M(q) a_r + C(q, v) v_r + g(q)`` exactly, shape
+        ``(nv, 10 n_bodies)`` (``(nv, 10 n_bodies + 2 nv)`` with friction).
 
         Two Pinocchio regressor calls, by polarization of the symmetric bilinear form
         ``c(v, w) = C(q, v) w`` (docs/math.md §8), the second one
@@ -348,7 +365,7 @@ class Robot:
         v = check.vector("v", v, self._nv)
         v_r = check.vector("v_r", v_r, self._nv)
         a_r = check.vector("a_r", a_r, self._nv)
-        y = self.slotine_li_unchecked(self.data, q, v, v_r, a_r)
+        y = self.slotine_li_unchecked(self.data, q, v, v_r, a_r).reshape(self._nv, -1)
         if not friction:
             return y
         w = friction_velocity_of(friction_velocity, v, v_r)
@@ -407,13 +424,13 @@ class Robot:
         return np.array(self.ee_pose(q).translation)
 
     def ee_jacobian(self, q: Any) -> FloatArray:
-        """End-effector Jacobian, ``6 x nv``, linear rows first, in the world-aligned frame."""
+        """End-effector Jacobian, shape ``(6, nv)``, linear rows first, in the world-aligned
+        frame (also ``(6, 1)`` on a one-joint arm, where Pinocchio returns a ``(6,)`` vector)."""
         q = check.vector("q", q, self.nq)
-        return np.array(
-            pin.computeFrameJacobian(
-                self.model, self.data, q, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
-            )
+        jac = pin.computeFrameJacobian(
+            self.model, self.data, q, self.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
+        return np.array(jac, dtype=float).reshape(6, self._nv)
 
     def ee_jdot_qdot(self, q: Any, v: Any) -> FloatArray:
         """``Jdot(q, v) v``: the end-effector classical acceleration at zero joint acceleration.
@@ -439,8 +456,10 @@ class Robot:
     def audit(self) -> Any:
         """The :class:`~rfel_pin.loading.ModelAudit` made by :func:`~rfel_pin.load_robot`
         (``print(robot.audit())`` shows it as one block), or ``None`` for a robot wrapped
-        from a Pinocchio model."""
-        return getattr(self, "_audit", None)
+        from a Pinocchio model.  Robots derived by :meth:`with_parameters` and
+        :meth:`with_payload` (e.g. a scenario's plant) carry their original's audit, with a
+        note of what they changed."""
+        return self._audit
 
     @property
     def urdf_damping(self) -> FloatArray:
