@@ -196,3 +196,42 @@ def rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
         out[0, i] = q[i] + w * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
         out[1, i] = v[i] + w * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
     return out
+
+
+@_jit
+def sinusoids(amplitude, omega, phase, t):
+    """``A_i sin(w_i t + p_i)`` [N m], as :class:`~rfel_pin.simulation.disturbance.Sinusoids`."""
+    out = np.empty(amplitude.shape[0])
+    for i in range(amplitude.shape[0]):
+        out[i] = amplitude[i] * math.sin(omega[i] * t + phase[i])
+    return out
+
+
+@_jit
+def saturate(tau, limit):
+    """``tau`` clipped to ``[-limit, limit]`` and whether any entry changed (a NaN stays NaN and
+    counts as changed), as :meth:`Plant.saturate <rfel_pin.simulation.Plant.saturate>`."""
+    out = np.empty(tau.shape[0])
+    clipped = False
+    for i in range(tau.shape[0]):
+        x = tau[i]
+        if x > limit[i]:
+            x = limit[i]
+        elif x < -limit[i]:
+            x = -limit[i]
+        out[i] = x
+        clipped = clipped or x != tau[i]  # NaN != NaN
+    return out, clipped
+
+
+@_jit
+def first_beyond(v, tau, bounds):
+    """The index in ``[v; tau]`` of the first entry whose size exceeds its bound or is not a
+    number, else -1, as :meth:`DivergenceLimits.exceeded
+    <rfel_pin.simulation.divergence.DivergenceLimits.exceeded>` tests them."""
+    n = v.shape[0]
+    for i in range(n + tau.shape[0]):
+        x = v[i] if i < n else tau[i - n]
+        if not abs(x) <= bounds[i]:
+            return i
+    return -1

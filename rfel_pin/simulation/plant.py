@@ -115,8 +115,9 @@ class Plant:
             self.torque_limit = None
         else:
             self.torque_limit = _per_joint("torque_limit", torque_limit, n, positive=True)
-        #: Whether :meth:`advance` runs the compiled RK4 (a vector-space arm, numba importable);
-        #: ``False`` runs :func:`rk4_step`, the readable form it is tested equal to.
+        #: Whether :meth:`advance` and :meth:`saturate` run compiled (a vector-space arm, numba
+        #: importable); ``False`` runs their readable forms (:func:`rk4_step`), which the
+        #: compiled ones are tested equal to.
         self.compiled = compiled.AVAILABLE and robot.nq == robot.nv
         self._force, self._stages, self._no_disturbance = np.empty(n), np.empty((6, n)), np.zeros(n)
 
@@ -133,6 +134,8 @@ class Plant:
         if self.torque_limit is None:
             return tau, False
         limit = self.torque_limit
+        if self.compiled:  # the same, compiled (rfel_pin.compiled)
+            return compiled.saturate(tau, limit)
         clipped = np.minimum(np.maximum(tau, -limit), limit)  # NaN propagates
         return clipped, bool((clipped != tau).any())
 
