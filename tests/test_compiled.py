@@ -170,3 +170,49 @@ def test_compiled_refused_without_numba(monkeypatch: pytest.MonkeyPatch) -> None
     with pytest.raises(MissingDependency, match="numba"):
         RobustFEL(load_robot("twolink"), dt=1e-3, compiled=True)
     assert not RobustFEL(load_robot("twolink"), dt=1e-3).compiled
+
+
+def test_saturation_compiled_equals_readable() -> None:
+    """Clipping and the clipped flag, with entries inside, at, beyond the limits and NaN."""
+    robot = load_robot("panda")
+    readable, fast = Plant(robot), Plant(robot)
+    readable.compiled = False
+    limit = fast.torque_limit
+    assert limit is not None
+    rng = np.random.default_rng(2)
+    cases = [rng.uniform(-2, 2, robot.nv) * limit for _ in range(20)]
+    cases += [0.5 * limit, limit.copy(), -limit, np.where(np.arange(robot.nv) == 3, np.nan, 0.0)]
+    for tau in cases:
+        (a, clip_a), (b, clip_b) = readable.saturate(tau), fast.saturate(tau)
+        np.testing.assert_array_equal(b, a)
+        assert clip_a == clip_b
+
+
+def test_divergence_test_compiled_equals_readable(monkeypatch: pytest.MonkeyPatch) -> None:
+    from rfel_pin.simulation.divergence import DivergenceLimits
+
+    robot = load_robot("panda")
+    limits = DivergenceLimits.of(robot, robot.neutral())
+    n = robot.nv
+    bounds = limits.bounds
+    cases = [(np.zeros(n), np.zeros(n))]
+    for i in range(2 * n):
+        for value in (1.5 * bounds[i], -1.5 * bounds[i], bounds[i], np.nan, np.inf):
+            x = np.zeros(2 * n)
+            x[i] = value
+            x[(i + 3) % (2 * n)] = 2.0 * bounds[(i + 3) % (2 * n)]  # a second one after it
+            cases.append((x[:n].copy(), x[n:].copy()))
+    fast = [limits.exceeded(v, tau) for v, tau in cases]
+    monkeypatch.setattr(compiled, "AVAILABLE", False)
+    readable = [limits.exceeded(v, tau) for v, tau in cases]
+    assert fast == readable
+    assert fast[0] is None and sum(r is not None for r in fast) == len(cases) - 1
+
+
+def test_sinusoids_compiled_equal_readable(monkeypatch: pytest.MonkeyPatch) -> None:
+    d = paper_disturbance()
+    ts = np.linspace(0.0, 7.0, 41)
+    fast = [d(float(t)) for t in ts]
+    monkeypatch.setattr(compiled, "AVAILABLE", False)
+    for t, value in zip(ts, fast, strict=True):
+        close(value, d(float(t)), f"d({t})")
