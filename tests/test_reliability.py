@@ -281,8 +281,13 @@ def test_saturation_recovers_without_wind_up(twolink: Robot, circle: CircleTraje
 def test_a_model_learnt_into_saturation_is_undone(twolink: Robot, circle: CircleTrajectory) -> None:
     """Monte-Carlo draw 12 of benchmarks/monte_carlo.py: the first 20 ms teach a wrong model
     that holds the torque at its 300 N m limit.  On the paper's law (20) a pure freeze keeps
-    it (error > 1 m); the relaxation towards theta0 undoes it and the arm tracks to below
-    1 mm, with that law and with the defaults."""
+    it (an error of centimetres to metres); the relaxation towards theta0 undoes it and the arm
+    tracks to below 1 mm, with that law and with the defaults.
+
+    The frozen run's error is not a stable number: a wrong model held at the torque limit
+    amplifies rounding, and the readable and the compiled step (equal to 1e-12 per step,
+    tests/test_compiled.py) end it at 2.04 m and 0.023 m.  Hence the bound 10 mm, ten times
+    the relaxed runs' bound."""
     scenario = paper_scenario().with_(
         payload=0.5016, friction_v=2.8935, friction_c=2.1701, disturbance_scale=0.568
     )
@@ -293,7 +298,7 @@ def test_a_model_learnt_into_saturation_is_undone(twolink: Robot, circle: Circle
         ctrl.saturation_relax = relax
         result = simulate(twolink, ctrl, circle, 6.0, scenario=scenario, q0=q0)
         errors[relax, bool(options)] = result.metrics()["rms_cart_last"]
-    assert errors[0.0, True] > 0.1
+    assert errors[0.0, True] > 1e-2
     assert errors[100.0, True] < 1e-3
     assert errors[100.0, False] < 1e-3
 
