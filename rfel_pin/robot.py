@@ -381,13 +381,15 @@ class Robot:
         With ``v_r`` the very array ``v`` (a regressor on the desired trajectory, ``Y_SL(q_d,
         v_d, v_d, a_d)``), ``c(v, v)`` is the plain regressor's: one call instead of two."""
         if v_r is v:
-            return _regressor(self.model, data, q, v, a_r)  # (nv, 10 n_bodies), fresh
-        u = (v + v_r) * 0.5  # (nv,) [rad/s]
-        d = u - v_r  # (nv,) = (v - v_r) / 2
-        # Y(q, u, a_r) - Y_{g=0}(q, d, 0): c(u, u) - c(d, d) = c(v, v_r); g and a_r once
-        y = _regressor(self.model, data, q, u, a_r)  # (nv, 10 n_bodies), a fresh array
-        y -= _regressor(self._model_no_gravity, data, q, d, self._zero_v)
-        return y
+            y = _regressor(self.model, data, q, v, a_r)  # (nv, 10 n_bodies), fresh
+        else:
+            u = (v + v_r) * 0.5  # (nv,) [rad/s]
+            d = u - v_r  # (nv,) = (v - v_r) / 2
+            # Y(q, u, a_r) - Y_{g=0}(q, d, 0): c(u, u) - c(d, d) = c(v, v_r); g and a_r once
+            y = _regressor(self.model, data, q, u, a_r)  # (nv, 10 n_bodies), a fresh array
+            y -= _regressor(self._model_no_gravity, data, q, d, self._zero_v)
+        # Pinocchio gives a 1-D (10 n_bodies,) row at nv = 1: always (nv, 10 n_bodies)
+        return y if y.ndim == 2 else y.reshape(1, -1)
 
     def friction_regressor(self, v: Any, v_eps: float = COULOMB_SMOOTHING) -> FloatArray:
         """Friction columns ``[diag(v), diag(tanh(v / v_eps))]``, shape ``(nv, 2 nv)``.

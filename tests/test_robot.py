@@ -533,3 +533,27 @@ def test_one_joint_arm_regressors_are_matrices(tmp_path: object) -> None:
         expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ v_r + robot.gravity(q)
         f_r = fv * v_r + fc * np.tanh(v_r / COULOMB_SMOOTHING)
         np.testing.assert_allclose(y_sl @ pi_f, expected + f_r, atol=TOL)
+
+
+def test_one_joint_slotine_li_unchecked_is_a_matrix_on_both_branches(tmp_path: object) -> None:
+    """The per-step Slotine–Li regressor (Robot.slotine_li_unchecked, and so
+    PinocchioBasis(friction=False).slotine_li) is (1, 10) on nv = 1, on the two-call branch
+    and on the one-call branch ``v_r is v`` (Pinocchio alone gives (10,), which only
+    worked by broadcasting); ``Y theta == M a_r + C v_r + g`` from Robot.mass_matrix,
+    coriolis_matrix and gravity."""
+    from rfel_pin.bases import PinocchioBasis
+
+    robot = _tip_pendulum(tmp_path)
+    theta = robot.parameters()
+    basis = PinocchioBasis(robot, friction=False)
+    data = robot.model.createData()
+    for q, v, _, v_r, a_r in states(robot, n=4):
+        for w in (v_r, v):  # w is v: the one-call branch, c(v, v)
+            expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ w
+            expected += robot.gravity(q)
+            for y in (
+                robot.slotine_li_unchecked(data, q, v, w, a_r),
+                basis.slotine_li(q, v, w, a_r),
+            ):
+                assert y.shape == (1, 10)
+                np.testing.assert_allclose(y @ theta, expected, atol=TOL)
