@@ -503,15 +503,30 @@ def test_one_joint_arm_kinematics_have_the_documented_shapes(tmp_path: object) -
     assert robot.mass_matrix(q).shape == (1, 1) and robot.coriolis_matrix(q, v).shape == (1, 1)
 
 
-def test_circle_on_a_one_joint_arm_is_refused_with_a_typed_error(tmp_path: object) -> None:
-    """The Cartesian circle refuses a 1-DOF arm whose tip sweeps a plane with a typed
-    UnreachableTrajectory (no bare numpy error from the kinematics)."""
-    from rfel_pin import CircleTrajectory
+def test_circle_on_a_one_joint_arm_is_refused_with_the_reason(tmp_path: object) -> None:
+    """The Cartesian circle refuses a 1-DOF arm (whose tip does sweep a plane) with a typed
+    UnreachableTrajectory giving the real reason, not "leaves the reach": nv = 1, the joint,
+    that a circle needs at least 2 joints, and a joint-space trajectory to use, which runs.
+    Also with an explicit centre and for the paper's circle."""
+    from rfel_pin import CircleTrajectory, JointTrajectory
     from rfel_pin.exceptions import UnreachableTrajectory
 
     robot = _tip_pendulum(tmp_path)
-    with pytest.raises(UnreachableTrajectory, match="no default circle found"):
-        CircleTrajectory(robot)
+    attempts = (
+        lambda: CircleTrajectory(robot),
+        lambda: CircleTrajectory(robot, center=[0.0, 0.0, -0.4], radius=0.05),
+        lambda: CircleTrajectory.paper(robot),
+    )
+    for attempt in attempts:
+        with pytest.raises(UnreachableTrajectory) as info:
+            attempt()
+        message = str(info.value)
+        for part in ("nv = 1", "'swing'", "at least 2 joints", "JointTrajectory.sinusoid("):
+            assert part in message
+        assert "reach" not in message and "no default circle" not in message
+    # the advice is code that works on this arm
+    traj = JointTrajectory.sinusoid(robot, amplitude=0.5, frequency=0.5)
+    assert traj.sample(0.25).q_d.shape == (1,)
 
 
 def test_one_joint_arm_regressors_are_matrices(tmp_path: object) -> None:

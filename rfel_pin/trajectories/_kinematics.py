@@ -196,13 +196,24 @@ class ArmKinematics:
         return base, max(reach, 1e-6)
 
     def _task_basis(self) -> FloatArray:
+        robot, model = self.robot, self.model
+        chain = [int(j) for j in model.supports[model.frames[self.frame_id].parentJoint]][1:]
+        if len(chain) < 2:  # one joint (one coordinate) cannot follow a point in a plane
+            names = ", ".join(repr(str(model.names[j])) for j in chain)
+            raise UnreachableTrajectory(
+                f"robot: {robot.name!r} has nv = {robot.nv} and {len(chain)} joint ({names}) "
+                f"moving its end effector {robot.ee_frame!r}; a circle needs a plane of motion, "
+                "a task of 2 coordinates, so at least 2 joints moving the end effector. Track a "
+                "joint-space trajectory instead, e.g. JointTrajectory.sinusoid(robot, "
+                "amplitude=0.5, frequency=0.5) or JointTrajectory(robot, q_fn)"
+            )
         rng = np.random.default_rng(12345)
-        blocks = [self.jacobian(self.robot.random_configuration(rng))[1] for _ in range(6)]
+        blocks = [self.jacobian(robot.random_configuration(rng))[1] for _ in range(6)]
         u, s, _ = np.linalg.svd(np.hstack(blocks))
         k = int(np.sum(s > 1e-8 * max(s[0], 1e-12)))
         if k < 2:
             raise UnreachableTrajectory(
-                f"robot: the end effector {self.robot.ee_frame!r} of {self.robot.name!r} moves "
+                f"robot: the end effector {robot.ee_frame!r} of {robot.name!r} moves "
                 f"along a line at most (position Jacobian of rank {k}); a circle needs a plane"
             )
         basis = u[:, :k]
