@@ -497,3 +497,38 @@ def test_with_coulomb_friction_the_mujoco_engine_is_much_faster_on_the_panda(arm
             name = type(engine).__name__
             best[name] = min(best.get(name, wall), wall)
     assert best["MujocoPlant"] * 5.0 < best["Plant"]
+
+
+@needs_mujoco
+def test_a_one_joint_pendulum_runs_in_mujoco_as_in_pinocchio(tmp_path) -> None:
+    """On a 1-DOF pendulum (Pinocchio's joint Jacobian is (6,) there, not (6, 1)) the MuJoCo
+    plant builds, from ``Scenario(engine="mujoco").plant`` too, and ``simulate(...,
+    engine="mujoco")`` of RobustFEL on a joint sinusoid for 1 s gives the Pinocchio plant's
+    trajectory to 1e-12, nominal and with viscous friction, +-20 % bodies and a payload."""
+    import urdf_models as um
+
+    from rfel_pin import JointTrajectory
+    from rfel_pin.simulation.mujoco_plant import MujocoPlant
+
+    robot = load_robot(um.write(tmp_path / "pendulum.urdf", um.pendulum()))
+    assert robot.nv == 1
+    plant = Scenario(engine="mujoco").plant(robot, 0)
+    assert isinstance(plant, MujocoPlant) and plant.mj_model.nv == 1
+    traj = JointTrajectory.sinusoid(robot, amplitude=0.5, frequency=0.5)
+    perturbed = dict(friction_v=0.1, parameter_error=0.2, payload=0.3)
+    q = {}
+    for label, scenario in (
+        ("nominal", Scenario(duration=1.0)),
+        ("perturbed", Scenario(duration=1.0, **perturbed)),
+    ):
+        runs = {}
+        for engine in ("pinocchio", "mujoco"):
+            controller = RobustFEL(robot, dt=scenario.dt)
+            runs[engine] = simulate(robot, controller, traj, scenario=scenario, engine=engine)
+            assert runs[engine].status == "completed"
+        assert np.abs(runs["mujoco"].q - runs["pinocchio"].q).max() <= 1e-12
+        assert np.abs(runs["mujoco"].v - runs["pinocchio"].v).max() <= 1e-12
+        assert np.abs(runs["mujoco"].e[-200:]).max() < 1e-3  # it tracks [rad]
+        q[label] = runs["mujoco"].q
+    # the perturbation reached the MuJoCo model (else agreeing would be trivial)
+    assert np.abs(q["perturbed"] - q["nominal"]).max() > 1e-5

@@ -206,7 +206,7 @@ def _check_kinematics(m: Any, d: Any, robot: Robot, joints: JointMap, urdf: Path
         name = str(model.names[j])
         i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
         b = int(m.jnt_bodyid[i])
-        column = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
+        column = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED).reshape(6, -1)
         twist = column[:, model.joints[j].idx_v]  # [linear; angular] in world axes
         axis = twist[:3] if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_SLIDE else twist[3:]
         frame = data.oMi[j]
