@@ -572,3 +572,22 @@ def test_one_joint_slotine_li_unchecked_is_a_matrix_on_both_branches(tmp_path: o
             ):
                 assert y.shape == (1, 10)
                 np.testing.assert_allclose(y @ theta, expected, atol=TOL)
+
+
+def test_one_joint_basis_classic_is_a_matrix(tmp_path: object) -> None:
+    """PinocchioBasis.classic (FEL's basis, eq. 4) is (1, 10) and (1, 12) with friction on
+    nv = 1, and reproduces rnea plus F_v v + F_c tanh(v / v_eps) computed here."""
+    from rfel_pin.bases import PinocchioBasis
+
+    robot = _tip_pendulum(tmp_path)
+    fv, fc = 0.3, 0.2
+    theta = robot.parameters()
+    for q, v, a, _, _ in states(robot, n=4):
+        rigid = PinocchioBasis(robot, friction=False).classic(q, v, a)
+        full = PinocchioBasis(robot, friction=True).classic(q, v, a)
+        assert rigid.shape == (1, 10) and full.shape == (1, 12)
+        np.testing.assert_allclose(rigid @ theta, robot.rnea(q, v, a), atol=TOL)
+        f = fv * v + fc * np.tanh(v / COULOMB_SMOOTHING)
+        np.testing.assert_allclose(
+            full @ np.concatenate([theta, [fv, fc]]), robot.rnea(q, v, a) + f, atol=TOL
+        )

@@ -210,3 +210,51 @@ def test_wrapped_model_with_singular_inertia_is_refused_by_the_controllers() -> 
     for kind in (RobustFEL, PD, ComputedTorque):
         with pytest.raises(UncontrollableModel, match="joints moving no mass: j2"):
             kind(robot, dt=1e-3)
+
+
+# ------------------------------------------------------------------ 1-DOF arms: every entry point
+ONE_JOINT_KINDS = ("revolute", "continuous", "prismatic")
+
+
+def _one_joint_arm(tmp_path: Path, kind: str):  # noqa: ANN202
+    """A pendulum about ``y`` (revolute or continuous, nq = 2) or a slider along ``x``."""
+    axis, travel = ((1.0, 0.0, 0.0), 0.5) if kind == "prismatic" else ((0.0, 1.0, 0.0), 2.8)
+    body = um.Body("swing", kind, axis, com=(0.0, 0.0, -0.4), lower=-travel, upper=travel)
+    return _load(tmp_path, f"one_{kind}", um.arm(f"one_{kind}", [body]))
+
+
+@pytest.mark.parametrize("kind", ONE_JOINT_KINDS)
+def test_every_controller_steps_and_simulates_a_one_joint_arm(tmp_path: Path, kind: str) -> None:
+    """On a 1-DOF arm each controller (learning ones with the friction and the rigid
+    PinocchioBasis) builds, steps to a finite (1,) torque and tracks a joint sinusoid in
+    every engine; the audit renders and the circle is refused with the reason. Before:
+    FEL's basis.classic was Pinocchio's (10,) row and its step raised a bare numba
+    TypingError (friction) or numpy ValueError (rigid)."""
+    import importlib.util
+
+    from rfel_pin import JointTrajectory, PinocchioBasis
+    from rfel_pin.controllers import CONTROLLERS, make_controller
+    from rfel_pin.simulation.plant import ENGINES
+
+    robot = _one_joint_arm(tmp_path, kind)
+    assert robot.nv == 1 and robot.nq == (2 if kind == "continuous" else 1)
+    assert robot.name in str(robot.audit())
+    with pytest.raises(UnreachableTrajectory, match="at least 2 joints"):
+        CircleTrajectory(robot)
+    traj = JointTrajectory.sinusoid(robot, amplitude=0.2, frequency=0.5)
+    engines = [e for e in ENGINES if e != "mujoco" or importlib.util.find_spec("mujoco")]
+    scenario = Scenario(duration=1.0, friction_v=0.05, parameter_error=0.1)
+    for name, cls in CONTROLLERS.items():
+        learning = name in ("fel", "adaptive_fel", "robust_fel")
+        options = [{"basis": PinocchioBasis(robot, friction=f)} for f in (True, False)]
+        for kwargs in options if learning else [{}]:
+            controller = make_controller(name, robot, dt=1e-3, **kwargs)
+            q_d, v_d, a_d = traj.sample(0.3)
+            tau = controller.step(0.3, robot.neutral(), np.array([0.1]), q_d, v_d, a_d)
+            assert tau.shape == (1,) and np.isfinite(tau).all(), name
+            for engine in engines:
+                controller = make_controller(name, robot, dt=1e-3, **kwargs)
+                run = simulate(robot, controller, traj, scenario=scenario, engine=engine)
+                assert run.status == "completed", (name, engine)
+                assert np.abs(run.e[-200:]).max() < 0.05, (name, engine, kwargs)  # [rad or m]
+        assert isinstance(controller, cls)

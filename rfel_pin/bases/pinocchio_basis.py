@@ -77,6 +77,8 @@ class PinocchioBasis(Basis):
 
     def classic(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         y = pin.computeJointTorqueRegressor(self.robot.model, self._data, q, v, a)
+        if y.ndim == 1:  # Pinocchio's row at nv = 1: always (nv, 10 n_bodies)
+            y = y.reshape(1, -1)
         return self._with_friction(y, v)
 
     def slotine_li(
