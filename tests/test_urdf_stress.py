@@ -258,3 +258,22 @@ def test_every_controller_steps_and_simulates_a_one_joint_arm(tmp_path: Path, ki
                 assert run.status == "completed", (name, engine)
                 assert np.abs(run.e[-200:]).max() < 0.05, (name, engine, kwargs)  # [rad or m]
         assert isinstance(controller, cls)
+
+
+def test_the_command_line_on_a_one_joint_arm(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``rfel-pin inspect`` prints a pendulum's audit (exit 0); ``rfel-pin simulate`` and
+    ``compare``, which track the default circle, exit 2 with the reason (nv = 1, a circle
+    needs at least 2 joints) and no traceback."""
+    from rfel_pin import cli
+
+    path = um.write(tmp_path / "pendulum.urdf", um.pendulum())
+    assert cli.main(["inspect", str(path)]) == 0
+    out, err = capsys.readouterr()
+    assert "swing" in out and "Traceback" not in out + err
+    for command in (["simulate", "-q"], ["compare", "--no-plot"]):
+        code = cli.main([command[0], str(path), "--duration", "0.1", *command[1:]])
+        out, err = capsys.readouterr()
+        assert code == 2, command
+        assert "nv = 1" in err and "at least 2 joints" in err and "Traceback" not in out + err
