@@ -359,3 +359,29 @@ def test_trajectory_is_abstract():
     """Trajectory cannot be instantiated without sample."""
     with pytest.raises(TypeError):
         Trajectory(robot("twolink"))
+
+
+def test_a_circle_needs_two_joints_moving_the_end_effector(tmp_path: Path) -> None:
+    """The circle is refused with the reason, not a failure of the reach or IK, when fewer
+    than 2 joints move the end effector's position: on a 2-DOF arm whose end effector is
+    carried by its first joint only (the second kept with ``locked_joints=[]``: nv = 2, one
+    joint), and with the end effector on the last joint's axis (rank 1 at each
+    configuration); with a tool frame 0.1 m off that axis the circle builds."""
+    import urdf_models as um
+
+    bodies = [um.Body("j1", axis=(0.0, 1.0, 0.0)), um.Body("j2", axis=(0.0, 1.0, 0.0))]
+    tool = (
+        '  <joint name="tool_weld" type="fixed"><parent link="j2_link"/><child link="tool"/>'
+        '<origin xyz="0 0 0.1"/></joint>\n  <link name="tool"/>'
+    )
+    path = um.write(tmp_path / "bent.urdf", um.arm("bent", bodies, tool))
+    cases = {
+        "j1_link": ("nv = 2 and 1 joint ('j1')", "at least 2 joints"),
+        "j2_link": ("rank 1 at each", "at least 2 joints", "off the last joint's axis"),
+    }
+    for frame, parts in cases.items():
+        with pytest.raises(UnreachableTrajectory) as info:
+            CircleTrajectory(load_robot(path, ee_frame=frame, locked_joints=[]))
+        message = str(info.value)
+        assert all(part in message for part in parts) and "reach" not in message, message
+    assert CircleTrajectory(load_robot(path, ee_frame="tool")).radius > 0

@@ -210,11 +210,25 @@ class ArmKinematics:
         rng = np.random.default_rng(12345)
         blocks = [self.jacobian(robot.random_configuration(rng))[1] for _ in range(6)]
         u, s, _ = np.linalg.svd(np.hstack(blocks))
-        k = int(np.sum(s > 1e-8 * max(s[0], 1e-12)))
+        threshold = 1e-8 * max(s[0], 1e-12)
+        k = int(np.sum(s > threshold))
         if k < 2:
             raise UnreachableTrajectory(
                 f"robot: the end effector {robot.ee_frame!r} of {robot.name!r} moves "
                 f"along a line at most (position Jacobian of rank {k}); a circle needs a plane"
+            )
+        # a plane swept over configurations is not enough: at each point of a circle the
+        # position must move in 2 directions (e.g. not the last joint turning the frame
+        # about its own origin)
+        local = max(int(np.sum(np.linalg.svd(b, compute_uv=False) > threshold)) for b in blocks)
+        if local < 2:
+            raise UnreachableTrajectory(
+                f"robot: the position of the end effector {robot.ee_frame!r} of {robot.name!r} "
+                f"moves in one direction at a time (position Jacobian of rank {local} at each "
+                "of 6 random configurations): a circle needs a plane of motion at each point, "
+                "so at least 2 joints moving the end effector's position. Choose an "
+                "end-effector frame off the last joint's axis (load_robot(path, ee_frame=...)) "
+                "or track a joint-space trajectory (JointTrajectory)"
             )
         basis = u[:, :k]
         if k == 2:  # snap a planar arm's plane to world axes when it is one (twolink: x-z)
