@@ -503,15 +503,30 @@ def test_one_joint_arm_kinematics_have_the_documented_shapes(tmp_path: object) -
     assert robot.mass_matrix(q).shape == (1, 1) and robot.coriolis_matrix(q, v).shape == (1, 1)
 
 
-def test_circle_on_a_one_joint_arm_is_refused_with_a_typed_error(tmp_path: object) -> None:
-    """The Cartesian circle refuses a 1-DOF arm whose tip sweeps a plane with a typed
-    UnreachableTrajectory (no bare numpy error from the kinematics)."""
-    from rfel_pin import CircleTrajectory
+def test_circle_on_a_one_joint_arm_is_refused_with_the_reason(tmp_path: object) -> None:
+    """The Cartesian circle refuses a 1-DOF arm (whose tip does sweep a plane) with a typed
+    UnreachableTrajectory giving the real reason, not "leaves the reach": nv = 1, the joint,
+    that a circle needs at least 2 joints, and a joint-space trajectory to use, which runs.
+    Also with an explicit centre and for the paper's circle."""
+    from rfel_pin import CircleTrajectory, JointTrajectory
     from rfel_pin.exceptions import UnreachableTrajectory
 
     robot = _tip_pendulum(tmp_path)
-    with pytest.raises(UnreachableTrajectory, match="no default circle found"):
-        CircleTrajectory(robot)
+    attempts = (
+        lambda: CircleTrajectory(robot),
+        lambda: CircleTrajectory(robot, center=[0.0, 0.0, -0.4], radius=0.05),
+        lambda: CircleTrajectory.paper(robot),
+    )
+    for attempt in attempts:
+        with pytest.raises(UnreachableTrajectory) as info:
+            attempt()
+        message = str(info.value)
+        for part in ("nv = 1", "'swing'", "at least 2 joints", "JointTrajectory.sinusoid("):
+            assert part in message
+        assert "reach" not in message and "no default circle" not in message
+    # the advice is code that works on this arm
+    traj = JointTrajectory.sinusoid(robot, amplitude=0.5, frequency=0.5)
+    assert traj.sample(0.25).q_d.shape == (1,)
 
 
 def test_one_joint_arm_regressors_are_matrices(tmp_path: object) -> None:
@@ -533,3 +548,46 @@ def test_one_joint_arm_regressors_are_matrices(tmp_path: object) -> None:
         expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ v_r + robot.gravity(q)
         f_r = fv * v_r + fc * np.tanh(v_r / COULOMB_SMOOTHING)
         np.testing.assert_allclose(y_sl @ pi_f, expected + f_r, atol=TOL)
+
+
+def test_one_joint_slotine_li_unchecked_is_a_matrix_on_both_branches(tmp_path: object) -> None:
+    """The per-step Slotine–Li regressor (Robot.slotine_li_unchecked, and so
+    PinocchioBasis(friction=False).slotine_li) is (1, 10) on nv = 1, on the two-call branch
+    and on the one-call branch ``v_r is v`` (Pinocchio alone gives (10,), which only
+    worked by broadcasting); ``Y theta == M a_r + C v_r + g`` from Robot.mass_matrix,
+    coriolis_matrix and gravity."""
+    from rfel_pin.bases import PinocchioBasis
+
+    robot = _tip_pendulum(tmp_path)
+    theta = robot.parameters()
+    basis = PinocchioBasis(robot, friction=False)
+    data = robot.model.createData()
+    for q, v, _, v_r, a_r in states(robot, n=4):
+        for w in (v_r, v):  # w is v: the one-call branch, c(v, v)
+            expected = robot.mass_matrix(q) @ a_r + robot.coriolis_matrix(q, v) @ w
+            expected += robot.gravity(q)
+            for y in (
+                robot.slotine_li_unchecked(data, q, v, w, a_r),
+                basis.slotine_li(q, v, w, a_r),
+            ):
+                assert y.shape == (1, 10)
+                np.testing.assert_allclose(y @ theta, expected, atol=TOL)
+
+
+def test_one_joint_basis_classic_is_a_matrix(tmp_path: object) -> None:
+    """PinocchioBasis.classic (FEL's basis, eq. 4) is (1, 10) and (1, 12) with friction on
+    nv = 1, and reproduces rnea plus F_v v + F_c tanh(v / v_eps) computed here."""
+    from rfel_pin.bases import PinocchioBasis
+
+    robot = _tip_pendulum(tmp_path)
+    fv, fc = 0.3, 0.2
+    theta = robot.parameters()
+    for q, v, a, _, _ in states(robot, n=4):
+        rigid = PinocchioBasis(robot, friction=False).classic(q, v, a)
+        full = PinocchioBasis(robot, friction=True).classic(q, v, a)
+        assert rigid.shape == (1, 10) and full.shape == (1, 12)
+        np.testing.assert_allclose(rigid @ theta, robot.rnea(q, v, a), atol=TOL)
+        f = fv * v + fc * np.tanh(v / COULOMB_SMOOTHING)
+        np.testing.assert_allclose(
+            full @ np.concatenate([theta, [fv, fc]]), robot.rnea(q, v, a) + f, atol=TOL
+        )

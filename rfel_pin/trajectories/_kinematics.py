@@ -196,14 +196,39 @@ class ArmKinematics:
         return base, max(reach, 1e-6)
 
     def _task_basis(self) -> FloatArray:
+        robot, model = self.robot, self.model
+        chain = [int(j) for j in model.supports[model.frames[self.frame_id].parentJoint]][1:]
+        if len(chain) < 2:  # one joint (one coordinate) cannot follow a point in a plane
+            names = ", ".join(repr(str(model.names[j])) for j in chain)
+            raise UnreachableTrajectory(
+                f"robot: {robot.name!r} has nv = {robot.nv} and {len(chain)} joint ({names}) "
+                f"moving its end effector {robot.ee_frame!r}; a circle needs a plane of motion, "
+                "a task of 2 coordinates, so at least 2 joints moving the end effector. Track a "
+                "joint-space trajectory instead, e.g. JointTrajectory.sinusoid(robot, "
+                "amplitude=0.5, frequency=0.5) or JointTrajectory(robot, q_fn)"
+            )
         rng = np.random.default_rng(12345)
-        blocks = [self.jacobian(self.robot.random_configuration(rng))[1] for _ in range(6)]
+        blocks = [self.jacobian(robot.random_configuration(rng))[1] for _ in range(6)]
         u, s, _ = np.linalg.svd(np.hstack(blocks))
-        k = int(np.sum(s > 1e-8 * max(s[0], 1e-12)))
+        threshold = 1e-8 * max(s[0], 1e-12)
+        k = int(np.sum(s > threshold))
         if k < 2:
             raise UnreachableTrajectory(
-                f"robot: the end effector {self.robot.ee_frame!r} of {self.robot.name!r} moves "
+                f"robot: the end effector {robot.ee_frame!r} of {robot.name!r} moves "
                 f"along a line at most (position Jacobian of rank {k}); a circle needs a plane"
+            )
+        # a plane swept over configurations is not enough: at each point of a circle the
+        # position must move in 2 directions (e.g. not the last joint turning the frame
+        # about its own origin)
+        local = max(int(np.sum(np.linalg.svd(b, compute_uv=False) > threshold)) for b in blocks)
+        if local < 2:
+            raise UnreachableTrajectory(
+                f"robot: the position of the end effector {robot.ee_frame!r} of {robot.name!r} "
+                f"moves in one direction at a time (position Jacobian of rank {local} at each "
+                "of 6 random configurations): a circle needs a plane of motion at each point, "
+                "so at least 2 joints moving the end effector's position. Choose an "
+                "end-effector frame off the last joint's axis (load_robot(path, ee_frame=...)) "
+                "or track a joint-space trajectory (JointTrajectory)"
             )
         basis = u[:, :k]
         if k == 2:  # snap a planar arm's plane to world axes when it is one (twolink: x-z)
