@@ -97,7 +97,9 @@ def split(robot: Any, scenario: Any, circle: Any, duration: float, simulate: Any
     clock = time.process_time
     controller, plant = ctrl(robot, dt=1e-3), scenario.plant(robot, 0)
     spent = {"controller": 0.0, "plant": 0.0}
-    compute, advance = controller._compute, plant.advance
+    # simulate calls an engine's unchecked _advance when it has one (today's tree)
+    method = "_advance" if hasattr(plant, "_advance") else "advance"
+    compute, advance = controller._compute, getattr(plant, method)
 
     def timed_compute(*args: Any) -> Any:
         t0 = clock()
@@ -111,7 +113,8 @@ def split(robot: Any, scenario: Any, circle: Any, duration: float, simulate: Any
         spent["plant"] += clock() - t0
         return state
 
-    controller._compute, plant.advance = timed_compute, timed_advance
+    controller._compute = timed_compute
+    setattr(plant, method, timed_advance)
     t0 = clock()
     simulate(robot, controller, circle, duration, plant=plant)
     steps = int(round(duration / 1e-3)) + 1

@@ -102,7 +102,9 @@ def _split(
     plant = scenario.plant(robot, 0)
     clock = time.perf_counter
     spent = {"controller": 0.0, "plant": 0.0}
-    compute, advance = ctrl._compute, plant.advance
+    # simulate calls an engine's unchecked _advance when it has one (today's tree)
+    method = "_advance" if hasattr(plant, "_advance") else "advance"
+    compute, advance = ctrl._compute, getattr(plant, method)
 
     def timed_compute(*args: Any) -> Any:
         t0 = clock()
@@ -117,7 +119,7 @@ def _split(
         return out
 
     ctrl._compute = timed_compute  # type: ignore[method-assign,assignment]
-    plant.advance = timed_advance  # type: ignore[method-assign,assignment]
+    setattr(plant, method, timed_advance)
     t0 = clock()
     res = simulate(robot, ctrl, trajectory, duration, plant=plant, on_divergence="stop")
     wall = clock() - t0

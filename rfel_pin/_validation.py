@@ -73,18 +73,17 @@ def _vector_precise(name: str, value: Any, size: int) -> FloatArray:
     return arr
 
 
-def check_vectors_fast(items: tuple[tuple[str, Any, int], ...]) -> None:
-    """Cheap check of several vectors: shapes by attribute, finiteness by one dot product each.
-
-    This is the per-step check of :meth:`Controller.step`; it falls back to :func:`vector` to
-    build a precise message only when something is wrong.
-    """
-    for name, value, size in items:
-        shape = getattr(value, "shape", None)
-        if shape != (size,) or getattr(value, "dtype", None) != np.float64:
-            vector(name, value, size)  # raises with a precise message if really wrong
-        elif not math.isfinite(value @ value) and not np.isfinite(value).all():
-            vector(name, value, size)
+def finite(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float (a time [s], say)."""
+    if isinstance(value, bool):
+        raise InvalidInput(f"{name} must be a number; got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(f"{name} must be a number; got {value!r}") from exc
+    if not math.isfinite(x):
+        raise NonFiniteInput(f"{name} must be finite; got {x}")
+    return x
 
 
 def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:

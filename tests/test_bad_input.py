@@ -408,3 +408,30 @@ def test_cli_bad_input_exits_2_with_one_line(
     missing = [w for w in words if w not in lines[0]]
     assert not missing, f"message lacks {missing}: {lines[0]}"
     assert sorted(p.name for p in ctx.folder.iterdir()) == before  # nothing written
+
+
+@pytest.mark.parametrize("engine", ["pinocchio", "mujoco"])
+def test_engine_advance_checks_its_inputs(engine: str) -> None:
+    """An engine's public advance (a user's own loop calls it) refuses a wrong shape, a NaN, a
+    bad dt or substeps with a typed error naming it; simulate checks once and skips this."""
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+    from rfel_pin.exceptions import InvalidInput, NonFiniteInput, ShapeError
+    from rfel_pin.simulation import Scenario
+
+    robot = load_robot("twolink")
+    plant = Scenario(engine=engine).plant(robot, 0)
+    q, v, tau = robot.neutral(), np.zeros(2), np.zeros(2)
+    bad = [
+        ((np.zeros(3), v, tau, 0.0, 1e-3, 1), ShapeError, "q"),
+        ((q, [0.0, math.nan], tau, 0.0, 1e-3, 1), NonFiniteInput, "v"),
+        ((q, v, "torque", 0.0, 1e-3, 1), InvalidInput, "tau"),
+        ((q, v, tau, math.inf, 1e-3, 1), NonFiniteInput, "t"),
+        ((q, v, tau, 0.0, -1e-3, 1), InvalidInput, "dt"),
+        ((q, v, tau, 0.0, 1e-3, 0), InvalidInput, "substeps"),
+    ]
+    for args, error, name in bad:
+        with pytest.raises(error, match=rf"\b{name}\b"):
+            plant.advance(*args)
+    q1, v1 = plant.advance(q, v, tau, 0.0, 1e-3, 1)
+    assert q1.shape == (2,) and np.isfinite(v1).all() and np.abs(v1).max() > 0  # gravity

@@ -371,11 +371,12 @@ def test_not_a_robot_is_refused() -> None:
 @needs_mujoco
 def test_a_nan_torque_gives_a_nan_state_not_a_reset(arms, tmp_path, monkeypatch) -> None:
     """MuJoCo's automatic reset is off: a NaN torque makes the state NaN (as in the Pinocchio
-    plant), which the simulator reports as a divergence, instead of a silent jump home."""
+    plant), which the simulator reports as a divergence, instead of a silent jump home.  (On
+    the unchecked ``_advance`` that simulate calls: the public ``advance`` refuses a NaN.)"""
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT in the cwd
     robot, _ = arms["twolink"]
     plant = _mujoco_plant(robot, torque_limit=None)
-    q, v = plant.advance(np.array([0.3, 0.2]), np.zeros(2), np.array([np.nan, 0.0]), 0.0, DT, 1)
+    q, v = plant._advance(np.array([0.3, 0.2]), np.zeros(2), np.array([np.nan, 0.0]), 0.0, DT, 1)
     assert not np.isfinite(v).all()
 
 

@@ -330,7 +330,7 @@ def _arm_path(
     best = max(pool, key=lambda i: (frame_depth(i), i))
     name = str(model.frames[best].name)
     why = "a tool-named frame" if tools else "the deepest body"
-    chain = f"{len(path)} joints from the base"
+    chain = f"{len(path)} joint{'s' if len(path) != 1 else ''} from the base"
     if reason:
         chain += f"; {reason}"
     return name, f"{why} at the end of the arm's chain ({chain})", off

@@ -32,7 +32,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..exceptions import InvalidInput, MissingDependency
 from ..robot import COULOMB_SMOOTHING, Robot
-from .plant import Disturbance, Plant
+from .plant import Disturbance, Plant, checked_advance
 
 try:
     import mujoco
@@ -203,9 +203,17 @@ class MujocoPlant:
         return self._terms.saturate(tau)
 
     def advance(
+        self, q: Any, v: Any, tau: Any, t: float, dt: float, substeps: int
+    ) -> tuple[FloatArray, FloatArray]:
+        """State after ``dt`` [s] with ``tau`` held, by ``substeps`` MuJoCo steps (inputs
+        checked as :meth:`Plant.advance <rfel_pin.simulation.Plant.advance>` checks them; see
+        :meth:`_advance`)."""
+        return self._advance(*checked_advance(self.robot, q, v, tau, t, dt, substeps))
+
+    def _advance(
         self, q: FloatArray, v: FloatArray, tau: FloatArray, t: float, dt: float, substeps: int
     ) -> tuple[FloatArray, FloatArray]:
-        """State after ``dt`` [s] with ``tau`` held, by ``substeps`` MuJoCo steps.
+        """:meth:`advance` on checked inputs.
 
         The disturbance is held over each step ``[t_k, t_k + h]`` at its Simpson mean
         ``(d(t_k) + 4 d(t_k + h/2) + d(t_k + h)) / 6``: RK4's velocity update then weighs it as

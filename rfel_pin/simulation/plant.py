@@ -151,9 +151,21 @@ class Plant:
         return pin.aba(self.model, self.data, q, v, total)
 
     def advance(
+        self, q: Any, v: Any, tau: Any, t: float, dt: float, substeps: int
+    ) -> tuple[FloatArray, FloatArray]:
+        """The state after ``dt`` [s] with ``tau`` [N m] held, by ``substeps`` RK4 steps.
+
+        Raises:
+            ShapeError / NonFiniteInput / InvalidInput: a bad ``q``, ``v``, ``tau``, ``t``,
+                ``dt`` or ``substeps`` (named in the message).
+        """
+        return self._advance(*checked_advance(self.robot, q, v, tau, t, dt, substeps))
+
+    def _advance(
         self, q: FloatArray, v: FloatArray, tau: FloatArray, t: float, dt: float, substeps: int
     ) -> tuple[FloatArray, FloatArray]:
-        """The state after ``dt`` [s] with ``tau`` [N m] held, by ``substeps`` RK4 steps."""
+        """:meth:`advance` on checked inputs (what :func:`~rfel_pin.simulation.simulate`
+        calls, having checked once)."""
 
         def qdd(q: FloatArray, v: FloatArray, t: float) -> FloatArray:
             return self.acceleration(q, v, tau, t)
@@ -217,6 +229,20 @@ class Plant:
             f"Plant({self.robot.name!r}, F_v={self.friction_v.tolist()}, "
             f"F_c={self.friction_c.tolist()}, disturbance={self.disturbance!r})"
         )
+
+
+def checked_advance(
+    robot: Robot, q: Any, v: Any, tau: Any, t: Any, dt: Any, substeps: Any
+) -> tuple[FloatArray, FloatArray, FloatArray, float, float, int]:
+    """The arguments of an engine's ``advance`` checked: ``q`` ``(nq,)``, ``v`` and ``tau``
+    ``(nv,)`` finite, ``t`` finite, ``dt`` > 0 [s], ``substeps`` an integer >= 1."""
+    q = check.vector("q", q, robot.nq)
+    v, tau = check.vector("v", v, robot.nv), check.vector("tau", tau, robot.nv)
+    t = check.finite("t", t)
+    dt = check.positive("dt", dt)
+    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
+        raise check.InvalidInput(f"substeps must be an integer >= 1; got {substeps!r}")
+    return q, v, tau, t, dt, int(substeps)
 
 
 def _per_joint(name: str, value: Any, n: int, *, positive: bool = False) -> FloatArray:

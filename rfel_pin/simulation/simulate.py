@@ -149,6 +149,8 @@ def simulate(
     substeps = _count("substeps", substeps)
 
     limits = DivergenceLimits.of(robot, q)
+    # an rfel_pin engine's _advance is its advance without input checks (checked here once)
+    advance = getattr(plant, "_advance", plant.advance)
     sensor, estimator, actuator = devices
     for device in devices:
         device.reset()
@@ -207,7 +209,7 @@ def simulate(
                 break
             if k == n_steps:
                 break
-            q, v = plant.advance(q, v, tau, t, dt, substeps)
+            q, v = advance(q, v, tau, t, dt, substeps)
             if progress is not None and k % tick == 0:
                 progress(k / n_steps)
     except KeyboardInterrupt:  # Ctrl-C, or raised by an observer or the trajectory
