@@ -77,8 +77,20 @@ class _Reference:
         s = e_dot + c.Lambda @ e
         v_r = v_d + c.Lambda @ e
         a_r = a_d + c.Lambda @ e_dot
+        if isinstance(c, RobustFEL):
+            # noise level w = sqrt(nu / 2), nu the running mean of ||s_k - s_k-1||_P^2
+            if self.s_last is not None:
+                ds = s - self.s_last
+                self.nu += (1 - math.exp(-c.dt / c.noise_window)) * (ds @ c.P @ ds - self.nu)
+            self.s_last = s
+            w = math.sqrt(self.nu / 2)
         if isinstance(c, RobustFEL) and c.regressor == "desired":
             y = self.regressor(q_d, v_d, v_d, a_d)  # the model on the desired trajectory
+        elif isinstance(c, RobustFEL) and c.regressor == "hybrid":
+            # desired, plus the share max(0, 1 - noise_width w / ||edot||_P) of Lambda edot
+            ned = math.sqrt(e_dot @ c.P @ e_dot)
+            share = max(0.0, 1.0 - c.noise_width * w / ned) if ned > 0 else 0.0
+            y = self.regressor(q_d, v_d, v_d, a_d + share * (c.Lambda @ e_dot))
         else:
             y = self.regressor(q, v, v_r, a_r)
         tau = c.K_D @ s + y @ self.theta
@@ -88,12 +100,6 @@ class _Reference:
             eb = math.sqrt(e @ e + e_dot @ e_dot)
             rho = self.a_hat @ np.array([1.0, eb, eb * eb])
             ns = math.sqrt(s @ c.P @ s)
-            # noise level w = sqrt(nu / 2), nu the running mean of ||s_k - s_k-1||_P^2
-            if self.s_last is not None:
-                ds = s - self.s_last
-                self.nu += (1 - math.exp(-c.dt / c.noise_window)) * (ds @ c.P @ ds - self.nu)
-            self.s_last = s
-            w = math.sqrt(self.nu / 2)
             phi = max(self.Phi, c.Phi_min, rho * c.noise_width * w)
             if c.sampled_boundary:
                 phi = max(phi, rho * rho * self.boundary_cap(q))

@@ -106,10 +106,37 @@ def test_learning_law_matches_eq_20(twolink: rp.Robot) -> None:
     np.testing.assert_allclose(ctrl.theta_hat - before, 1e-3 * 3.0 * y.T @ ctrl.s, atol=1e-12)
 
 
-def test_default_model_and_law_are_on_the_desired_trajectory(twolink: rp.Robot) -> None:
-    """By default tau_nn = Y_SL(q_d, v_d, v_d, a_d) theta_hat = M(q_d) a_d + C(q_d, v_d) v_d
-    + g(q_d), and one step changes theta_hat by dt Gamma Y_SL(q_d, v_d, v_d, a_d)^T s."""
+def test_hybrid_model_adds_the_velocity_error_outside_the_noise_band(twolink: rp.Robot) -> None:
+    """By default (regressor="hybrid") tau_nn = M(q_d) (a_d + k Lambda edot) + C(q_d, v_d) v_d
+    + g(q_d) with k = max(0, 1 - noise_width w / ||edot||_P): k = 1 at the first step (no
+    noise measured yet); at the second, k from the noise level w the first change of s gives,
+    w = sqrt(alpha ||ds||_P^2 / 2) with alpha = 1 - exp(-dt / noise_window)."""
     ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0)
+    assert ctrl.regressor == "hybrid"
+    lam = ctrl.Lambda
+    q, v, q_d, v_d, a_d = _state(twolink, 7)
+    ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    e_dot = v_d - v
+    expected = twolink.rnea(q_d, v_d, a_d + lam @ e_dot)
+    np.testing.assert_allclose(ctrl.tau_nn, expected, atol=1e-9)
+    s1, theta = ctrl.s.copy(), ctrl.theta_hat.copy()
+    v2 = v + np.array([0.01, -0.02])  # s changes by -(v2 - v): a noise level w > 0
+    ctrl.step(1e-3, q, v2, q_d, v_d, a_d)
+    P = ctrl.P
+    ds = ctrl.s - s1
+    w = np.sqrt((1 - np.exp(-1e-3 / ctrl.noise_window)) * (ds @ P @ ds) / 2)
+    e_dot2 = v_d - v2
+    k = max(0.0, 1 - ctrl.noise_width * w / np.sqrt(e_dot2 @ P @ e_dot2))
+    assert 0.0 < k < 1.0
+    y = twolink.slotine_li_regressor(q_d, v_d, v_d, a_d + k * lam @ e_dot2)
+    np.testing.assert_allclose(ctrl.tau_nn, y @ theta, atol=1e-9)
+
+
+def test_desired_model_and_law_are_on_the_desired_trajectory(twolink: rp.Robot) -> None:
+    """With regressor="desired" tau_nn = Y_SL(q_d, v_d, v_d, a_d) theta_hat = M(q_d) a_d +
+    C(q_d, v_d) v_d + g(q_d), and one step changes theta_hat by dt Gamma Y_SL(q_d, v_d, v_d,
+    a_d)^T s."""
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, regressor="desired")
     q, v, q_d, v_d, a_d = _state(twolink, 7)
     before = ctrl.theta_hat.copy()
     ctrl.step(0.0, q, v, q_d, v_d, a_d)

@@ -13,7 +13,7 @@ from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import UnknownName
 from ..robot import Robot
-from .defaults import inverse_inertia_bound, sampled_gain
+from .defaults import KD_BUDGET, inverse_inertia_bound, sampled_gain
 from .gains import Gain
 from .learning import SlotineLiController
 
@@ -52,6 +52,15 @@ def robust_term(rho_hat: float, P_s: FloatArray, s_norm: float, Phi: float) -> F
     return np.zeros_like(P_s)  # rho_hat ||s||_P = 0 = Phi: the limit of both cases
 
 
+def damping_share(e_dot_norm: float, band: float) -> float:
+    """The share ``max(0, 1 - band / ||edot||_P)`` of ``Lambda edot`` the hybrid model keeps
+    (docs/math.md §9.17): 0 while the velocity error is inside the noise band, towards 1 when
+    it is far outside (a soft threshold: continuous in ``edot``)."""
+    if e_dot_norm <= band:
+        return 0.0
+    return 1.0 - band / e_dot_norm
+
+
 #: The options that make :class:`RobustFEL` Theorem 1 exactly as the paper states it: no
 #: boundary-layer floor, no sigma-leak, the regressor on the measured state and no
 #: noise-sized layer (docs/math.md §5, §9); ``RobustFEL(robot, dt=dt, **AS_STATED)``.
@@ -64,7 +73,7 @@ AS_STATED: dict[str, Any] = {
 }
 
 #: Values of :attr:`RobustFEL.regressor`.
-REGRESSORS = ("desired", "measured")
+REGRESSORS = ("hybrid", "desired", "measured")
 
 
 class RobustFEL(SlotineLiController):
@@ -186,7 +195,7 @@ class RobustFEL(SlotineLiController):
         Phi_min: float = 0.0,
         sampled_boundary: bool = True,
         boundary_gain: float = 0.5,
-        regressor: str = "desired",
+        regressor: str = "hybrid",
         noise_width: float = 16.0,
         noise_window: float = 0.05,
     ) -> None:
@@ -217,6 +226,9 @@ class RobustFEL(SlotineLiController):
         self.regressor = regressor
         self.noise_width = noise_width
         self.noise_window = noise_window
+        # the default K_D, fitted to the start pose's sampled loop at the first step
+        self._kd_default = self.K_D if K_D is None else None
+        self._kd_fitted = self._kd_default
         self.reset()
         self._finish_init()
 
@@ -231,6 +243,10 @@ class RobustFEL(SlotineLiController):
         self._kd_share = 0.0  # dt lambda_max(M_start^-1 K_D), see boundary_cap
         self.noise_power = 0.0  # nu [rad^2/s^2], the mean of ||s_k - s_k-1||_P^2
         self.s_last: FloatArray | None = None  # s of the last step (measure_noise)
+        kd_default = getattr(self, "_kd_default", None)
+        if kd_default is not None and self.K_D is self._kd_fitted:  # undo fit_damping
+            self.K_D = kd_default
+            self._kd_fitted = self.K_D
 
     def _derive(self) -> None:
         """``lambda_max(P^1/2 M_start^-1 P^1/2)`` and ``K_D``'s share ``dt lambda_max(M_start^-1
@@ -253,11 +269,18 @@ class RobustFEL(SlotineLiController):
         if self.M_start is None:
             self.M_start = self.robot.mass_matrix(q)
             self._derive()
+            self.fit_damping()
         # filtered error and reference signals: s = edot + Lambda e, v_r, a_r, each (nv,)
         e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_d, v_d, a_d)
+        noise = self.measure_noise(s)  # w [rad/s], the noise level of s
         # the learned model: Y theta = M a_r + C(q, v) v_r + g (+ friction), Y is (nv, p),
-        # at the desired trajectory (v_r = v_d, a_r = a_d there) or the measured state
-        if self.regressor == "desired":
+        # at the desired trajectory (v_r = v_d, a_r = a_d there) or the measured state;
+        # "hybrid": the desired one with a_r's Lambda edot outside the noise band (§9.17)
+        if self.regressor == "hybrid":
+            e_dot_norm = math.sqrt(e_dot @ self.P @ e_dot)  # ||edot||_P
+            share = damping_share(e_dot_norm, self.noise_width * noise)
+            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d + share * (a_r - a_d))
+        elif self.regressor == "desired":
             Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
         else:
             Y = self.basis.slotine_li(q, v, v_r, a_r)
@@ -269,7 +292,6 @@ class RobustFEL(SlotineLiController):
         # (19) robust term in the P-norm, in a boundary layer no thinner than Phi_eff
         P_s = self.P @ s  # (nv,)
         s_norm = math.sqrt(s @ P_s)  # ||s||_P
-        noise = self.measure_noise(s)  # w [rad/s]
         Phi_eff = self.effective_layer(rho_hat)
         tau_r = robust_term(rho_hat, P_s, s_norm, Phi_eff)  # (nv,) [N m]
         # (10): the torque
@@ -291,6 +313,21 @@ class RobustFEL(SlotineLiController):
         self.rho_hat, self.s_norm, self.Phi_eff = rho_hat, s_norm, Phi_eff
         self.steps += 1
         return tau
+
+    def fit_damping(self) -> None:
+        """Lower the default ``K_D`` at the first step until ``dt lambda_max(M(q0)^-1 K_D) <=
+        KD_BUDGET`` at the start pose ``q0`` (docs/math.md §9.18).
+
+        The default is sized on the median over sampled poses (defaults.py); on a pose whose
+        coupled ``M`` is lighter than the median (Baxter's right arm at the circle: 2.15) the
+        sampled loop of ``s`` under ``K_D`` alone is unstable.  A ``K_D`` given by the user
+        (or assigned later) is left as it is; :meth:`reset` restores the unfitted default.
+        """
+        if self._kd_fitted is None or self.K_D is not self._kd_fitted:
+            return
+        if self._kd_share > KD_BUDGET:
+            self.K_D = self.K_D * (KD_BUDGET / self._kd_share)  # re-derives the cap's share
+            self._kd_fitted = self.K_D
 
     def effective_layer(self, rho_hat: float) -> float:
         """The boundary layer (19) is evaluated in: ``Phi``, floored at ``Phi_min``, at
