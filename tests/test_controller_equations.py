@@ -84,16 +84,18 @@ class _Reference:
                 self.nu += (1 - math.exp(-c.dt / c.noise_window)) * (ds @ c.P @ ds - self.nu)
             self.s_last = s
             w = math.sqrt(self.nu / 2)
-        if isinstance(c, RobustFEL) and c.regressor == "desired":
+        if isinstance(c, RobustFEL) and c.regressor in ("desired", "hybrid"):
             y = self.regressor(q_d, v_d, v_d, a_d)  # the model on the desired trajectory
-        elif isinstance(c, RobustFEL) and c.regressor == "hybrid":
-            # desired, plus the share max(0, 1 - noise_width w / ||edot||_P) of Lambda edot
-            ned = math.sqrt(e_dot @ c.P @ e_dot)
-            share = max(0.0, 1.0 - c.noise_width * w / ned) if ned > 0 else 0.0
-            y = self.regressor(q_d, v_d, v_d, a_d + share * (c.Lambda @ e_dot))
         else:
             y = self.regressor(q, v, v_r, a_r)
-        tau = c.K_D @ s + y @ self.theta
+        y_torque = y
+        if isinstance(c, RobustFEL) and c.regressor == "hybrid":
+            # the torque's model adds the share max(0, 1 - noise_width w / ||edot||_P) of
+            # Lambda edot to a_d; the law keeps y
+            ned = math.sqrt(e_dot @ c.P @ e_dot)
+            share = max(0.0, 1.0 - c.noise_width * w / ned) if ned > 0 else 0.0
+            y_torque = self.regressor(q_d, v_d, v_d, a_d + share * (c.Lambda @ e_dot))
+        tau = c.K_D @ s + y_torque @ self.theta
         gamma = c.Gamma if isinstance(c.Gamma, float) else np.asarray(c.Gamma)
         grad = y.T @ s - c.sigma_theta * (self.theta - c.theta0)
         if isinstance(c, RobustFEL):
@@ -110,6 +112,11 @@ class _Reference:
             self.a_hat = np.maximum(self.a_hat + c.dt * a_dot, 0.0)
             self.Phi *= math.exp(-c.alpha * c.dt)
         self.theta = self.theta + c.dt * (gamma * grad if np.ndim(gamma) == 0 else gamma @ grad)
+        if isinstance(c, RobustFEL) and c.noise_width * w > 0:
+            # the weights' leak inside the noise band: sigma_noise min(1, band / ||s||_P)
+            rate = c.sigma_noise * (min(1.0, c.noise_width * w / ns) if ns > 0 else 1.0)
+            pull = rate * (self.theta - c.theta0)
+            self.theta = self.theta - c.dt * (gamma * pull if np.ndim(gamma) == 0 else gamma @ pull)
         return tau
 
 

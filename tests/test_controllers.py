@@ -108,17 +108,21 @@ def test_learning_law_matches_eq_20(twolink: rp.Robot) -> None:
 
 def test_hybrid_model_adds_the_velocity_error_outside_the_noise_band(twolink: rp.Robot) -> None:
     """By default (regressor="hybrid") tau_nn = M(q_d) (a_d + k Lambda edot) + C(q_d, v_d) v_d
-    + g(q_d) with k = max(0, 1 - noise_width w / ||edot||_P): k = 1 at the first step (no
-    noise measured yet); at the second, k from the noise level w the first change of s gives,
-    w = sqrt(alpha ||ds||_P^2 / 2) with alpha = 1 - exp(-dt / noise_window)."""
+    + g(q_d) with k = max(0, 1 - noise_width w / ||edot||_P), and the law stays on the desired
+    trajectory: theta_hat changes by dt Gamma Y_SL(q_d, v_d, v_d, a_d)^T s.  k = 1 at the first
+    step (no noise measured yet); at the second, k from the noise level w the first change of
+    s gives, w = sqrt(alpha ||ds||_P^2 / 2) with alpha = 1 - exp(-dt / noise_window)."""
     ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0)
     assert ctrl.regressor == "hybrid"
     lam = ctrl.Lambda
     q, v, q_d, v_d, a_d = _state(twolink, 7)
+    before = ctrl.theta_hat.copy()
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
     e_dot = v_d - v
     expected = twolink.rnea(q_d, v_d, a_d + lam @ e_dot)
     np.testing.assert_allclose(ctrl.tau_nn, expected, atol=1e-9)
+    y_d = twolink.slotine_li_regressor(q_d, v_d, v_d, a_d)
+    np.testing.assert_allclose(ctrl.theta_hat - before, 1e-3 * 3.0 * y_d.T @ ctrl.s, atol=1e-12)
     s1, theta = ctrl.s.copy(), ctrl.theta_hat.copy()
     v2 = v + np.array([0.01, -0.02])  # s changes by -(v2 - v): a noise level w > 0
     ctrl.step(1e-3, q, v2, q_d, v_d, a_d)

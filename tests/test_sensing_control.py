@@ -45,8 +45,8 @@ def test_robust_fel_beats_computed_torque_and_stays_smooth(preset: str, duration
 
 def test_the_docs_row_of_the_500_hz_arm_is_a_fresh_run() -> None:
     """The twolink / ur row of docs/sensing.md is what a fresh 30 s run gives: no
-    divergence, TV <= 2x PD's, and RMS within computed torque's / 2.5 (the issue's / 3 is
-    missed by a few per cent here: the trade-off of docs/sensing.md section 6)."""
+    divergence, TV <= 2x PD's, and RMS within computed torque's / 3 (missed by 6 % before
+    lambda's default stopped halving at 500 Hz: docs/math.md §10)."""
     names = ("pd", "computed_torque", "robust_fel")  # the cells checked (of study.MAIN)
     runs = {c: study.user_loop("twolink", "ur", c, 30.0) for c in names}
     doc = (ROOT / "docs" / "sensing.md").read_text(encoding="utf-8")
@@ -57,8 +57,25 @@ def test_the_docs_row_of_the_500_hz_arm_is_a_fresh_run() -> None:
         assert cells[c] == f"{runs[c].rms:.2e}, {runs[c].tv:.2f}", c
     rfel = runs["robust_fel"]
     assert rfel.diverged_at is None
-    assert rfel.rms <= runs["computed_torque"].rms / 2.5
+    assert rfel.rms <= runs["computed_torque"].rms / 3
     assert rfel.tv <= 2 * runs["pd"].tv
+
+
+def test_the_committed_grid_meets_the_issue_targets() -> None:
+    """Every arm and preset of the grid behind docs/sensing.md's table
+    (benchmarks/results/sensing/grid.json, ``sensing_study.py --write --json``): RobustFEL did
+    not diverge, its RMS is at most computed torque's / 3 and its TV at most twice PD's."""
+    import json
+
+    runs = json.loads((ROOT / "benchmarks/results/sensing/grid.json").read_text())
+    cell = {(r["arm"], r["preset"], r["controller"]): r for r in runs}
+    cases = {(r["arm"], r["preset"]) for r in runs}
+    assert len(cases) == len(study.ARMS) * len(study.STUDY_PRESETS)
+    for arm, preset in sorted(cases):
+        rfel = cell[(arm, preset, "robust_fel")]
+        assert rfel["diverged_at"] is None, (arm, preset)
+        assert rfel["rms"] <= cell[(arm, preset, "computed_torque")]["rms"] / 3, (arm, preset)
+        assert rfel["tv"] <= 2 * cell[(arm, preset, "pd")]["tv"], (arm, preset)
 
 
 def test_bound_estimate_does_not_drift_with_noise() -> None:
@@ -69,3 +86,18 @@ def test_bound_estimate_does_not_drift_with_noise() -> None:
     a = [w["a"] for w in run.windows]
     assert len(a) == 4
     assert a[3] <= 1.1 * a[2]
+
+
+@pytest.mark.slow
+def test_weights_do_not_drift_with_noise() -> None:
+    """With 16-bit encoders the weights settle: the largest ||theta_hat - theta0|| of the
+    fourth minute is within 1 % of the third's, and the bound does not burst (its fourth
+    minute's largest ||a_hat|| is at most the third's).  Without the weights' leak inside the
+    noise band (sigma_noise=0) they rose 2.7 % from the third minute to the fourth, at a
+    nearly constant 0.008 per minute up to 600 s (docs/sensing.md section 7)."""
+    run = study.user_loop("twolink", "encoder16", "robust_fel", 240.0, window=60.0)
+    theta = [w["theta"] for w in run.windows]
+    a = [w["a"] for w in run.windows]
+    assert run.diverged_at is None and len(theta) == 4
+    assert theta[3] <= 1.01 * theta[2], theta
+    assert a[3] <= a[2], a

@@ -34,8 +34,9 @@ def _table_rows() -> dict[str, list[str]]:
     return rows
 
 
-#: URDFs that neither track nor are refused (docs/urdf.md, "Known failure"): to be fixed.
-KNOWN_FAILURES = {"baxter_description/urdf/baxter.urdf"}
+#: URDFs that neither track nor are refused: none since RobustFEL fits its default K_D to the
+#: start pose (Baxter's whole tree was one, docs/urdf.md).
+KNOWN_FAILURES: set[str] = set()
 
 
 def test_every_corpus_urdf_tracks_or_is_refused() -> None:
@@ -57,11 +58,14 @@ def test_every_corpus_urdf_tracks_or_is_refused() -> None:
     [
         "TwoJointRobot_w_fixedJoints.urdf",
         "double_pendulum_description/urdf/double_pendulum.urdf",
+        "baxter_description/urdf/baxter.urdf",
     ],
 )
 def test_fresh_run_gives_the_tables_row(path: str) -> None:
     """``row()`` of benchmarks/urdf_corpus.py, run now with the table's duration, prints the
-    same cells as docs/urdf_corpus.md (a tracked two-joint arm, a refused double pendulum)."""
+    same cells as docs/urdf_corpus.md (a tracked two-joint arm, a refused double pendulum, and
+    Baxter's whole 15-joint tree, which tracks: <= 1 mm and <= half computed torque's under
+    +-20 % parameters and friction, 0.896 mm against 2.317)."""
     corpus = _corpus_module()
     entry = next(e for e in corpus.CORPUS if e.path == path and e.ee_frame is None)
     expected = _table_rows()[path]

@@ -111,6 +111,33 @@ def test_twelve_joint_chain_misses_with_the_desired_model_alone(tmp_path: Path) 
     assert result.metrics()["rms_cart_last"] > 1e-3 or result.rho_hat.max() > 1e3
 
 
+def test_default_damping_is_fitted_to_the_start_pose(tmp_path: Path) -> None:
+    """RobustFEL lowers its default K_D at the first step until dt lambda_max(M(q0)^-1 K_D)
+    (an eigenvalue computed here by numpy) is KD_BUDGET at the start pose, when it was more;
+    a K_D given by the user is kept, and reset() restores the unfitted default.  The 12-joint
+    chain at the circle's start has a share of 1.59."""
+    robot = _load(tmp_path, "chain12", um.continuous_chain(12))
+    traj = CircleTrajectory(robot)
+    q0, v0 = traj.q_start, np.zeros(robot.nv)
+    q_d, v_d, a_d = traj.sample(0.0)
+    ctrl = RobustFEL(robot, dt=1e-3)
+    unfitted = ctrl.K_D.copy()
+
+    def share(k_d: np.ndarray) -> float:
+        m = robot.mass_matrix(q0)
+        return 1e-3 * float(np.linalg.eigvals(np.linalg.solve(m, k_d)).real.max())
+
+    assert share(unfitted) > KD_BUDGET
+    ctrl.step(0.0, q0, v0, q_d, v_d, a_d)
+    assert share(ctrl.K_D) == pytest.approx(KD_BUDGET, rel=1e-9)
+    np.testing.assert_allclose(ctrl.K_D * share(unfitted), unfitted * KD_BUDGET, rtol=1e-9)
+    ctrl.reset()
+    np.testing.assert_array_equal(ctrl.K_D, unfitted)
+    given = RobustFEL(robot, dt=1e-3, K_D=unfitted)
+    given.step(0.0, q0, v0, q_d, v_d, a_d)
+    np.testing.assert_array_equal(given.K_D, unfitted)
+
+
 def test_heavy_arm_tracks(tmp_path: Path, no_fixed_divergence_limit: None) -> None:
     """A 6-DOF arm whose gravity torque reaches ~1e4 N m tracks the circle with the default
     gains: RobustFEL nominal <= 0.5 mm last-period RMS; with +-20 % parameters and friction

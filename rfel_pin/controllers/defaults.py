@@ -17,7 +17,10 @@ by the sampling rate:
   configurations of ``dt lambda_max(M^-1 K_D)`` is at most ``KD_BUDGET = 1``: half of the
   loop's stability limit 2, the other half being left to the robust term
   (:func:`robust_gain_cap`);
-* ``lambda = min(40, 0.04 / dt)`` [1/s] — ``Lambda = lambda I``;
+* ``lambda = min(40, 0.1 / dt)`` [1/s] — ``Lambda = lambda I``: the error filter's corner
+  at 2/3 of ``kappa``'s own sampling cap ``0.15 / dt``, so ``lambda <= 2 kappa / 3`` at any
+  period down to 400 Hz (``0.04 / dt`` before: at 500 Hz it halved ``lambda`` to 20 /s for no
+  sampling reason, ``lambda dt = 0.08`` there, and doubled the error, docs/math.md §10);
 * ``P = diag(m) / max(m)`` — the weight of the norm in which the robust term and its bound are
   stated (see :class:`~rfel_pin.controllers.robust.RobustFEL`);
 * ``Gamma = g_theta I`` with ``g_theta = (kappa / 3)^2 / lambda_max(M^-1 G)`` where ``G`` is
@@ -98,7 +101,7 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
     return RobotScales(
         m=mdiag,
         kappa=kappa,
-        lam=min(40.0, 0.04 / dt),
+        lam=min(40.0, 0.1 / dt),
         tau_scale=tau_scale,
         mass_samples=masses,
     )

@@ -143,6 +143,16 @@ class RobustFEL(SlotineLiController):
       bounds the error ultimately instead of driving it to zero, in a set that grows with the
       noise.  ``noise_width=0`` turns it off.
 
+    * ``regressor="hybrid"`` (the default) puts one measured signal back into ``Y_d``: the
+      velocity error's share of ``a_r``, ``Y_SL(q_d, v_d, v_d, a_d + k Lambda edot)`` with
+      ``k = max(0, 1 - noise_width w / ||edot||_P)`` (:func:`damping_share`): zero inside the
+      noise band, near one in a transient far above it.  ``M Lambda edot`` is the damping of
+      a coupled chain's heavy mode (docs/math.md §9.17); ``"desired"`` is ``k = 0``.
+    * ``sigma_noise=0.01``: inside the noise band the weights also leak towards ``theta0``
+      (:meth:`leak_weights`, docs/math.md §9.19): the noise's bias over a period otherwise
+      makes them drift.
+    * The default ``K_D`` is fitted to the start pose's sampled loop (:meth:`fit_damping`).
+
     ``RobustFEL(regressor="measured", noise_width=0)`` is the controller before issue 14.
 
     Args:
@@ -157,10 +167,13 @@ class RobustFEL(SlotineLiController):
         Phi_min: floor of the boundary layer (>= 0); default 0.
         sampled_boundary: keep the layer's gain within what period ``dt`` supports.
         boundary_gain: the constant ``c`` of that cap.
-        regressor: ``"desired"`` (default) or ``"measured"``: where ``Y`` is evaluated.
+        regressor: ``"hybrid"`` (default), ``"desired"`` or ``"measured"``: where ``Y`` is
+            evaluated (docs/math.md §9.14, §9.17).
         noise_width: the layer's least width and the bound's dead zone, in noise levels ``w``
             of ``s`` (>= 0; 0: off); default 16.
         noise_window: averaging time of the noise level [s] (> 0); default 0.05.
+        sigma_noise: the weights' leak towards ``theta0`` inside the noise band [1/s] (>= 0;
+            0: off; off too without a band, ``noise_width=0``); default 0.01.
     """
 
     name = "robust_fel"
@@ -174,6 +187,7 @@ class RobustFEL(SlotineLiController):
     P = Gain("matrix")
     noise_width = Gain("non_negative")
     noise_window = Gain("positive")
+    sigma_noise = Gain("non_negative")
 
     def __init__(
         self,
@@ -198,6 +212,7 @@ class RobustFEL(SlotineLiController):
         regressor: str = "hybrid",
         noise_width: float = 16.0,
         noise_window: float = 0.05,
+        sigma_noise: float = 0.01,
     ) -> None:
         super().__init__(
             robot,
@@ -226,6 +241,7 @@ class RobustFEL(SlotineLiController):
         self.regressor = regressor
         self.noise_width = noise_width
         self.noise_window = noise_window
+        self.sigma_noise = sigma_noise
         # the default K_D, fitted to the start pose's sampled loop at the first step
         self._kd_default = self.K_D if K_D is None else None
         self._kd_fitted = self._kd_default
@@ -274,18 +290,22 @@ class RobustFEL(SlotineLiController):
         e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_d, v_d, a_d)
         noise = self.measure_noise(s)  # w [rad/s], the noise level of s
         # the learned model: Y theta = M a_r + C(q, v) v_r + g (+ friction), Y is (nv, p),
-        # at the desired trajectory (v_r = v_d, a_r = a_d there) or the measured state;
-        # "hybrid": the desired one with a_r's Lambda edot outside the noise band (§9.17)
-        if self.regressor == "hybrid":
-            e_dot_norm = math.sqrt(e_dot @ self.P @ e_dot)  # ||edot||_P
-            share = damping_share(e_dot_norm, self.noise_width * noise)
-            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d + share * (a_r - a_d))
-        elif self.regressor == "desired":
-            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
-        else:
+        # at the desired trajectory (v_r = v_d, a_r = a_d there) or the measured state
+        if self.regressor == "measured":
             Y = self.basis.slotine_li(q, v, v_r, a_r)
+        else:
+            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
         tau_pd = self.K_D @ s  # (nv,) [N m], the "PD" part K_D s
         tau_nn = Y @ self.theta_hat  # (nv,) [N m], the paper's W phi
+        if self.regressor == "hybrid":
+            # "hybrid" (§9.17): the torque adds M(q_d) k Lambda edot, a_r's velocity-error
+            # share outside the noise band; the law (20) keeps Y on the desired trajectory
+            e_dot_norm = math.sqrt(e_dot @ self.P @ e_dot)  # ||edot||_P
+            share = damping_share(e_dot_norm, self.noise_width * noise)
+            if share > 0.0:
+                Y = Y.copy()  # the basis reuses its buffer
+                a_h = a_d + share * (a_r - a_d)  # (nv,) [rad/s^2]
+                tau_nn = self.basis.slotine_li(q_d, v_d, v_d, a_h) @ self.theta_hat
         # (15) bound estimate, ebar = [e; edot]
         e_bar_norm = math.sqrt(e @ e + e_dot @ e_dot)
         rho_hat = bound_estimate(self.a_hat, e_bar_norm)  # [N m]
@@ -299,6 +319,8 @@ class RobustFEL(SlotineLiController):
         # learning laws over dt (explicit Euler), frozen while the actuators saturate
         if not self.saturated:
             self.adapt_weights(Y, s)  # (20): theta_hat_dot = Gamma Y^T s
+            # and, inside the noise band, a leak towards theta0 (docs/math.md §9.19)
+            self.leak_weights(s_norm, self.noise_width * noise)
             # (21)/(28): a_hat_dot = gamma ||s||_P Y_rho - sigma a_hat, kept >= 0, with
             # ||s||_P less its noise band noise_width w (the dead zone)
             Y_rho = bound_regressor(e_bar_norm)  # (3,)
@@ -313,6 +335,20 @@ class RobustFEL(SlotineLiController):
         self.rho_hat, self.s_norm, self.Phi_eff = rho_hat, s_norm, Phi_eff
         self.steps += 1
         return tau
+
+    def leak_weights(self, s_norm: float, band: float) -> None:
+        """One explicit-Euler step of the weights' leak inside the noise band (docs/math.md
+        §9.19): ``theta_hat_dot = -Gamma sigma_b (theta_hat - theta0)`` with ``sigma_b =
+        sigma_noise min(1, band / ||s||_P)``, ``band = noise_width w``: the full leak while
+        ``s`` is inside the band (its change is then mostly noise, whose bias over a period the
+        weights would integrate), fading as ``s`` leaves it; 0 without a band."""
+        if not (self.sigma_noise and band > 0.0):
+            return
+        rate = self.sigma_noise * (1.0 if s_norm <= band else band / s_norm)  # [1/s]
+        pull = rate * (self.theta_hat - self.theta0)  # (p,)
+        Gamma = self.Gamma
+        step = Gamma * pull if isinstance(Gamma, float) else Gamma @ pull
+        self.theta_hat = self.theta_hat - self.dt * step
 
     def fit_damping(self) -> None:
         """Lower the default ``K_D`` at the first step until ``dt lambda_max(M(q0)^-1 K_D) <=
@@ -415,5 +451,6 @@ class RobustFEL(SlotineLiController):
             regressor=self.regressor,
             noise_width=self.noise_width,
             noise_window=self.noise_window,
+            sigma_noise=self.sigma_noise,
         )
         return g

@@ -1,0 +1,1 @@
+python benchmarks/sensing_study.py --write --json benchmarks/results/sensing/grid.json
