@@ -6,11 +6,10 @@ whatever the size.  Each function here is the compiled twin of one readable func
 stays the reference and the documentation; ``tests/test_compiled.py`` runs both on the same
 inputs (over every option they take) and requires them equal to 1e-12:
 
-* :func:`robust_fel_step`: :meth:`RobustFEL._equations
-  <rfel_pin.controllers.RobustFEL._equations>` after the regressor, i.e. (10), (15),
-  (19)-(21) and the layer's decay (the regressor ``Y`` itself is Pinocchio's);
-* :func:`reference_signals`: :meth:`SlotineLiController.reference_signals
-  <rfel_pin.controllers.learning.SlotineLiController.reference_signals>`;
+* :func:`robust_fel_signals` and :func:`robust_fel_step`: :meth:`RobustFEL._equations
+  <rfel_pin.controllers.RobustFEL._equations>` before and after the regressor: the reference
+  signals and the noise level, then (10), (15), (19)-(21) and the layer's decay (the
+  regressor ``Y`` itself is Pinocchio's);
 * :func:`with_friction`: the friction columns of :func:`rfel_pin.robot.friction_columns`
   appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does.
 
@@ -61,17 +60,36 @@ def _dot(x, y):
 
 
 @_jit
-def reference_signals(e, e_dot, v_d, a_d, Lambda, out):
-    """``out = [s; v_r; a_r]`` ``(3, nv)``: ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``,
-    ``a_r = a_d + Lambda edot``, from ``e`` [rad], ``edot`` [rad/s], ``v_d`` and ``a_d``."""
-    for i in range(e.shape[0]):
+def robust_fel_signals(  # the first part of RobustFEL._equations, before the regressor
+    e, e_dot, v_d, a_d, Lambda, P, s_last, noise_power, noise_keep, noise_width, out
+):
+    """``out = [s; v_r; a_r; a_h]`` ``(4, nv)`` and ``(nu, k)``: the reference signals
+    ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d + Lambda edot``
+    (:meth:`SlotineLiController.reference_signals
+    <rfel_pin.controllers.learning.SlotineLiController.reference_signals>`), the noise power
+    ``nu`` updated with ``s`` (:meth:`RobustFEL.measure_noise
+    <rfel_pin.controllers.RobustFEL.measure_noise>`; ``s_last`` empty before the first step),
+    the hybrid model's share ``k`` of ``Lambda edot`` (:func:`~rfel_pin.controllers.robust.
+    damping_share` of ``||edot||_P`` and the band ``noise_width w``) and its acceleration
+    ``a_h = a_d + k (a_r - a_d)``."""
+    n = e.shape[0]
+    for i in range(n):
         lam_e, lam_e_dot = 0.0, 0.0  # (Lambda e)_i, (Lambda edot)_i
-        for j in range(e.shape[0]):
+        for j in range(n):
             lam_e += Lambda[i, j] * e[j]
             lam_e_dot += Lambda[i, j] * e_dot[j]
         out[0, i] = e_dot[i] + lam_e
         out[1, i] = v_d[i] + lam_e
         out[2, i] = a_d[i] + lam_e_dot
+    if s_last.shape[0] == n:
+        d = out[0] - s_last
+        noise_power += noise_keep * (_dot(_mat_vec(P, d), d) - noise_power)
+    band = noise_width * math.sqrt(0.5 * noise_power)
+    e_dot_norm = math.sqrt(_dot(_mat_vec(P, e_dot), e_dot))  # ||edot||_P
+    share = 0.0 if e_dot_norm <= band else 1.0 - band / e_dot_norm
+    for i in range(n):
+        out[3, i] = a_d[i] + share * (out[2, i] - a_d[i])
+    return noise_power, share
 
 
 @_jit
@@ -93,12 +111,14 @@ def robust_fel_step(
     e_dot,
     s,
     Y,
+    Y_nn,
     K_D,
     P,
     theta_hat,
     theta0,
     Gamma,
     sigma_theta,
+    sigma_noise,
     a_hat,
     gamma,
     sigma,
@@ -107,8 +127,6 @@ def robust_fel_step(
     cap,
     noise_width,
     noise_power,
-    noise_keep,
-    s_last,
     decay,
     dt,
     saturated,
@@ -116,18 +134,20 @@ def robust_fel_step(
     theta_next,
     a_next,
 ):
-    """One period of RobustFEL after the regressor ``Y`` ``(nv, p)``, in the order of
+    """The rest of RobustFEL's period once ``Y`` (the law's regressor) and ``Y_nn`` (the
+    torque's: ``Y``, or the hybrid model's) are known, ``(nv, p)`` each, in the order of
     ``RobustFEL._equations``.
 
-    ``Gamma`` is ``(p, p)``, or ``(1, 1)`` for a scalar gain; ``s_last`` is empty before the
-    first step; ``cap`` is the sampled boundary cap (0 when off).  Writes ``torques = [tau_pd;
-    tau_nn; tau_r; tau]`` [N m] ``(4, nv)`` and the next ``theta_hat`` and ``a_hat`` into
-    ``theta_next`` ``(p,)`` and ``a_next`` ``(3,)``; returns the floats ``rho_hat, s_norm,
-    Phi_eff, noise_power`` and the next ``Phi``.  (Arrays are written into the caller's, not
-    returned: numba's boxing of a returned array costs more than the arithmetic here.)
+    ``Gamma`` is ``(p, p)``, or ``(1, 1)`` for a scalar gain; ``cap`` is the sampled boundary
+    cap (0 when off).  Writes ``torques = [tau_pd; tau_nn; tau_r; tau]`` [N m] ``(4, nv)`` and
+    the next ``theta_hat`` and ``a_hat`` into ``theta_next`` ``(p,)`` and ``a_next`` ``(3,)``;
+    returns the floats ``rho_hat, s_norm, Phi_eff`` and the next ``Phi``.  (Arrays are
+    written into the caller's, not returned: numba's boxing of a returned array costs more
+    than the arithmetic here.)
     """
+    noise = math.sqrt(0.5 * noise_power)  # w [rad/s]
     tau_pd = _mat_vec(K_D, s)  # K_D s
-    tau_nn = _mat_vec(Y, theta_hat)  # Y theta_hat
+    tau_nn = _mat_vec(Y_nn, theta_hat)  # Y theta_hat
     # (15) the bound estimate, ebar = [e; edot]
     e_bar_norm = math.sqrt(_dot(e, e) + _dot(e_dot, e_dot))
     y_rho = np.array([1.0, e_bar_norm, e_bar_norm * e_bar_norm])  # Y_rho (3,)
@@ -135,10 +155,6 @@ def robust_fel_step(
     # (19) in the P-norm, in a layer no thinner than Phi_eff
     P_s = _mat_vec(P, s)
     s_norm = math.sqrt(_dot(s, P_s))
-    if s_last.shape[0] == s.shape[0]:  # the noise level of s (RobustFEL.measure_noise)
-        d = s - s_last
-        noise_power += noise_keep * (_dot(_mat_vec(P, d), d) - noise_power)
-    noise = math.sqrt(0.5 * noise_power)
     Phi_eff = max(max(Phi, Phi_min, rho_hat * noise_width * noise), rho_hat * rho_hat * cap)
     if rho_hat * s_norm > Phi_eff:
         k_r = rho_hat / s_norm
@@ -158,13 +174,24 @@ def robust_fel_step(
         gradient = _mat_vec(Y.T, s)  # (p,)
         if sigma_theta != 0.0:
             gradient = gradient - sigma_theta * (theta_hat - theta0)
-        rate = Gamma[0, 0] * gradient if Gamma.shape[0] == 1 else _mat_vec(Gamma, gradient)
-        theta_next[:] = theta_hat + dt * rate
+        theta = theta_hat + dt * _gain(Gamma, gradient)
+        # the leak inside the noise band (RobustFEL.leak_weights)
+        band = noise_width * noise
+        if sigma_noise != 0.0 and band > 0.0:
+            rate = sigma_noise * (1.0 if s_norm <= band else band / s_norm)  # [1/s]
+            theta = theta - dt * _gain(Gamma, rate * (theta - theta0))
+        theta_next[:] = theta
         # (21)/(28) on ||s||_P less its noise band, kept >= 0
-        s_out = max(s_norm - noise_width * noise, 0.0)
+        s_out = max(s_norm - band, 0.0)
         a_dot = gamma * s_out * y_rho - sigma * a_hat
         a_next[:] = np.maximum(a_hat + dt * a_dot, 0.0)
-    return rho_hat, s_norm, Phi_eff, noise_power, Phi * decay
+    return rho_hat, s_norm, Phi_eff, Phi * decay
+
+
+@_jit
+def _gain(Gamma, x):
+    """``Gamma x`` for a ``(p, p)`` gain, or ``Gamma[0, 0] x`` for a ``(1, 1)`` (scalar) one."""
+    return Gamma[0, 0] * x if Gamma.shape[0] == 1 else _mat_vec(Gamma, x)
 
 
 @_jit

@@ -35,6 +35,8 @@ def close(a: Any, b: Any, what: str) -> None:
 OPTIONS = {
     "defaults": {},
     "measured regressor": {"regressor": "measured"},
+    "desired regressor": {"regressor": "desired", "sigma_noise": 0.0},
+    "strong noise leak": {"sigma_noise": 5.0, "noise_width": 40.0},
     "as stated": AS_STATED,
     "matrix Gamma and leaks": {"Gamma": "matrix", "sigma_theta": 0.3, "sigma": 0.5},
     "floors": {"Phi_min": 0.05, "noise_width": 4.0, "noise_window": 0.01, "boundary_gain": 0.2},
@@ -54,11 +56,13 @@ def _options(robot: Any, options: dict[str, Any], p: int) -> dict[str, Any]:
     return out
 
 
+@pytest.mark.parametrize("noise", [1.0, 1e-6], ids=["noisy", "smooth"])
 @pytest.mark.parametrize("arm", ["twolink", "panda"])
 @pytest.mark.parametrize("case", list(OPTIONS))
-def test_robust_fel_step_compiled_equals_readable(arm: str, case: str) -> None:
-    """80 steps on a noisy state near the circle, saturation reported on some: every signal
-    and estimate of the compiled step equals the readable one's."""
+def test_robust_fel_step_compiled_equals_readable(arm: str, case: str, noise: float) -> None:
+    """80 steps on a state near the circle, saturation reported on some: every signal and
+    estimate of the compiled step equals the readable one's.  With noisy states the hybrid
+    model's share is mostly 0 (inside the noise band), with smooth ones mostly above 0."""
     robot = load_robot(arm)
     traj = CircleTrajectory.paper(robot) if arm == "twolink" else CircleTrajectory(robot)
     probe = RobustFEL(robot, dt=1e-3)
@@ -69,8 +73,8 @@ def test_robust_fel_step_compiled_equals_readable(arm: str, case: str) -> None:
     for k in range(80):
         t = k * 1e-3
         q_d, v_d, a_d = traj.sample(t)
-        q = q_d + 2e-3 * rng.standard_normal(robot.nq)
-        v = v_d + 5e-2 * rng.standard_normal(robot.nv)
+        q = q_d + 2e-3 * (0.5 + noise * rng.standard_normal(robot.nq))
+        v = v_d + 5e-2 * (0.5 + noise * rng.standard_normal(robot.nv))
         tau_r, tau_f = readable.step(t, q, v, q_d, v_d, a_d), fast.step(t, q, v, q_d, v_d, a_d)
         close(tau_f, tau_r, f"tau at step {k}")
         for name in ("tau_pd", "tau_nn", "tau_r", "e", "e_dot", "s", "v_r", "a_r"):

@@ -14,7 +14,7 @@ from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import MissingDependency, UnknownName
 from ..robot import Robot
-from .defaults import inverse_inertia_bound, sampled_gain
+from .defaults import KD_BUDGET, inverse_inertia_bound, sampled_gain
 from .gains import Gain
 from .learning import SlotineLiController
 
@@ -53,6 +53,15 @@ def robust_term(rho_hat: float, P_s: FloatArray, s_norm: float, Phi: float) -> F
     return np.zeros_like(P_s)  # rho_hat ||s||_P = 0 = Phi: the limit of both cases
 
 
+def damping_share(e_dot_norm: float, band: float) -> float:
+    """The share ``max(0, 1 - band / ||edot||_P)`` of ``Lambda edot`` the hybrid model keeps
+    (docs/math.md §9.17): 0 while the velocity error is inside the noise band, towards 1 when
+    it is far outside (a soft threshold: continuous in ``edot``)."""
+    if e_dot_norm <= band:
+        return 0.0
+    return 1.0 - band / e_dot_norm
+
+
 #: The options that make :class:`RobustFEL` Theorem 1 exactly as the paper states it: no
 #: boundary-layer floor, no sigma-leak, the regressor on the measured state and no
 #: noise-sized layer (docs/math.md §5, §9); ``RobustFEL(robot, dt=dt, **AS_STATED)``.
@@ -68,7 +77,7 @@ AS_STATED: dict[str, Any] = {
 COMPILED = compiled.AVAILABLE
 
 #: Values of :attr:`RobustFEL.regressor`.
-REGRESSORS = ("desired", "measured")
+REGRESSORS = ("hybrid", "desired", "measured")
 
 
 class RobustFEL(SlotineLiController):
@@ -138,6 +147,16 @@ class RobustFEL(SlotineLiController):
       bounds the error ultimately instead of driving it to zero, in a set that grows with the
       noise.  ``noise_width=0`` turns it off.
 
+    * ``regressor="hybrid"`` (the default) puts one measured signal back into ``Y_d``: the
+      velocity error's share of ``a_r``, ``Y_SL(q_d, v_d, v_d, a_d + k Lambda edot)`` with
+      ``k = max(0, 1 - noise_width w / ||edot||_P)`` (:func:`damping_share`): zero inside the
+      noise band, near one in a transient far above it.  ``M Lambda edot`` is the damping of
+      a coupled chain's heavy mode (docs/math.md §9.17); ``"desired"`` is ``k = 0``.
+    * ``sigma_noise=0.01``: inside the noise band the weights also leak towards ``theta0``
+      (:meth:`leak_weights`, docs/math.md §9.19): the noise's bias over a period otherwise
+      makes them drift.
+    * The default ``K_D`` is fitted to the start pose's sampled loop (:meth:`fit_damping`).
+
     ``RobustFEL(regressor="measured", noise_width=0)`` is the controller before issue 14.
 
     Args:
@@ -152,11 +171,14 @@ class RobustFEL(SlotineLiController):
         Phi_min: floor of the boundary layer (>= 0); default 0.
         sampled_boundary: keep the layer's gain within what period ``dt`` supports.
         boundary_gain: the constant ``c`` of that cap.
-        regressor: ``"desired"`` (default) or ``"measured"``: where ``Y`` is evaluated.
+        regressor: ``"hybrid"`` (default), ``"desired"`` or ``"measured"``: where ``Y`` is
+            evaluated (docs/math.md §9.14, §9.17).
         noise_width: the layer's least width and the bound's dead zone, in noise levels ``w``
             of ``s`` (>= 0; 0: off); default 16.
         noise_window: averaging time of the noise level [s] (> 0); default 0.05.
-        compiled: run the step compiled (:mod:`~rfel_pin.controllers.compiled`: the same
+        sigma_noise: the weights' leak towards ``theta0`` inside the noise band [1/s] (>= 0;
+            0: off; off too without a band, ``noise_width=0``); default 0.01.
+        compiled: run the step compiled (:mod:`rfel_pin.compiled`: the same
             equations, tested equal to 1e-12, about ten times faster on small arms); default
             on when numba is installed.  ``False``: :meth:`_equations`, the readable form.
     """
@@ -172,6 +194,7 @@ class RobustFEL(SlotineLiController):
     P = Gain("matrix")
     noise_width = Gain("non_negative")
     noise_window = Gain("positive")
+    sigma_noise = Gain("non_negative")
 
     def __init__(
         self,
@@ -193,9 +216,10 @@ class RobustFEL(SlotineLiController):
         Phi_min: float = 0.0,
         sampled_boundary: bool = True,
         boundary_gain: float = 0.5,
-        regressor: str = "desired",
+        regressor: str = "hybrid",
         noise_width: float = 16.0,
         noise_window: float = 0.05,
+        sigma_noise: float = 0.01,
         compiled: bool | None = None,
     ) -> None:
         super().__init__(
@@ -225,6 +249,10 @@ class RobustFEL(SlotineLiController):
         self.regressor = regressor
         self.noise_width = noise_width
         self.noise_window = noise_window
+        self.sigma_noise = sigma_noise
+        # the default K_D, fitted to the start pose's sampled loop at the first step
+        self._kd_default = self.K_D if K_D is None else None
+        self._kd_fitted = self._kd_default
         if compiled and not COMPILED:
             raise MissingDependency("numba", "RobustFEL(compiled=True)", "compiled")
         self.compiled = COMPILED if compiled is None else bool(compiled)
@@ -243,6 +271,10 @@ class RobustFEL(SlotineLiController):
         self._kd_share = 0.0  # dt lambda_max(M_start^-1 K_D), see boundary_cap
         self.noise_power = 0.0  # nu [rad^2/s^2], the mean of ||s_k - s_k-1||_P^2
         self.s_last: FloatArray | None = None  # s of the last step (measure_noise)
+        kd_default = getattr(self, "_kd_default", None)
+        if kd_default is not None and self.K_D is self._kd_fitted:  # undo fit_damping
+            self.K_D = kd_default
+            self._kd_fitted = self.K_D
 
     def _derive(self) -> None:
         """``lambda_max(P^1/2 M_start^-1 P^1/2)`` and ``K_D``'s share ``dt lambda_max(M_start^-1
@@ -267,10 +299,11 @@ class RobustFEL(SlotineLiController):
         a_d: FloatArray,
     ) -> FloatArray:
         """One period: :meth:`_equations`, or with :attr:`compiled` the same equations compiled
-        (:mod:`~rfel_pin.controllers.compiled`, tested equal to them)."""
+        (:mod:`rfel_pin.compiled`, tested equal to them)."""
         if self.M_start is None:
             self.M_start = self.robot.mass_matrix(q)
             self._derive()
+            self.fit_damping()
         if self.compiled:
             return self._compiled_step(q, v, q_d, v_d, a_d)
         return self._equations(q, v, q_d, v_d, a_d)
@@ -281,21 +314,30 @@ class RobustFEL(SlotineLiController):
         """Theorem 1's step as the paper writes it, on checked inputs (see :meth:`_compute`)."""
         # filtered error and reference signals: s = edot + Lambda e, v_r, a_r, each (nv,)
         e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_d, v_d, a_d)
+        noise = self.measure_noise(s)  # w [rad/s], the noise level of s
         # the learned model: Y theta = M a_r + C(q, v) v_r + g (+ friction), Y is (nv, p),
         # at the desired trajectory (v_r = v_d, a_r = a_d there) or the measured state
-        if self.regressor == "desired":
-            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
-        else:
+        if self.regressor == "measured":
             Y = self.basis.slotine_li(q, v, v_r, a_r)
+        else:
+            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
         tau_pd = self.K_D @ s  # (nv,) [N m], the "PD" part K_D s
         tau_nn = Y @ self.theta_hat  # (nv,) [N m], the paper's W phi
+        if self.regressor == "hybrid":
+            # "hybrid" (§9.17): the torque adds M(q_d) k Lambda edot, a_r's velocity-error
+            # share outside the noise band; the law (20) keeps Y on the desired trajectory
+            e_dot_norm = math.sqrt(e_dot @ self.P @ e_dot)  # ||edot||_P
+            share = damping_share(e_dot_norm, self.noise_width * noise)
+            if share > 0.0:
+                Y = Y.copy()  # the basis reuses its buffer
+                a_h = a_d + share * (a_r - a_d)  # (nv,) [rad/s^2]
+                tau_nn = self.basis.slotine_li(q_d, v_d, v_d, a_h) @ self.theta_hat
         # (15) bound estimate, ebar = [e; edot]
         e_bar_norm = math.sqrt(e @ e + e_dot @ e_dot)
         rho_hat = bound_estimate(self.a_hat, e_bar_norm)  # [N m]
         # (19) robust term in the P-norm, in a boundary layer no thinner than Phi_eff
         P_s = self.P @ s  # (nv,)
         s_norm = math.sqrt(s @ P_s)  # ||s||_P
-        noise = self.measure_noise(s)  # w [rad/s]
         Phi_eff = self.effective_layer(rho_hat)
         tau_r = robust_term(rho_hat, P_s, s_norm, Phi_eff)  # (nv,) [N m]
         # (10): the torque
@@ -303,6 +345,8 @@ class RobustFEL(SlotineLiController):
         # learning laws over dt (explicit Euler), frozen while the actuators saturate
         if not self.saturated:
             self.adapt_weights(Y, s)  # (20): theta_hat_dot = Gamma Y^T s
+            # and, inside the noise band, a leak towards theta0 (docs/math.md §9.19)
+            self.leak_weights(s_norm, self.noise_width * noise)
             # (21)/(28): a_hat_dot = gamma ||s||_P Y_rho - sigma a_hat, kept >= 0, with
             # ||s||_P less its noise band noise_width w (the dead zone)
             Y_rho = bound_regressor(e_bar_norm)  # (3,)
@@ -318,30 +362,64 @@ class RobustFEL(SlotineLiController):
         self.steps += 1
         return tau
 
+    def leak_weights(self, s_norm: float, band: float) -> None:
+        """One explicit-Euler step of the weights' leak inside the noise band (docs/math.md
+        §9.19): ``theta_hat_dot = -Gamma sigma_b (theta_hat - theta0)`` with ``sigma_b =
+        sigma_noise min(1, band / ||s||_P)``, ``band = noise_width w``: the full leak while
+        ``s`` is inside the band (its change is then mostly noise, whose bias over a period the
+        weights would integrate), fading as ``s`` leaves it; 0 without a band."""
+        if not (self.sigma_noise and band > 0.0):
+            return
+        rate = self.sigma_noise * (1.0 if s_norm <= band else band / s_norm)  # [1/s]
+        pull = rate * (self.theta_hat - self.theta0)  # (p,)
+        Gamma = self.Gamma
+        step = Gamma * pull if isinstance(Gamma, float) else Gamma @ pull
+        self.theta_hat = self.theta_hat - self.dt * step
+
+    def fit_damping(self) -> None:
+        """Lower the default ``K_D`` at the first step until ``dt lambda_max(M(q0)^-1 K_D) <=
+        KD_BUDGET`` at the start pose ``q0`` (docs/math.md §9.18).
+
+        The default is sized on the median over sampled poses (defaults.py); on a pose whose
+        coupled ``M`` is lighter than the median (Baxter's right arm at the circle: 2.15) the
+        sampled loop of ``s`` under ``K_D`` alone is unstable.  A ``K_D`` given by the user
+        (or assigned later) is left as it is; :meth:`reset` restores the unfitted default.
+        """
+        if self._kd_fitted is None or self.K_D is not self._kd_fitted:
+            return
+        if self._kd_share > KD_BUDGET:
+            self.K_D = self.K_D * (KD_BUDGET / self._kd_share)  # re-derives the cap's share
+            self._kd_fitted = self.K_D
+
     def _compiled_step(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
     ) -> FloatArray:
-        """:meth:`_equations` through :func:`rfel_pin.compiled.robust_fel_step`."""
+        """:meth:`_equations` through :func:`rfel_pin.compiled.robust_fel_signals` and
+        :func:`~rfel_pin.compiled.robust_fel_step`; the basis's regressors between them."""
         nv = self.robot.nv
         e, e_dot = self._errors(q, v, q_d, v_d)
-        references = np.empty((3, nv))  # [s; v_r; a_r]
-        compiled.reference_signals(e, e_dot, v_d, a_d, self.Lambda, references)
-        s, v_r, a_r = references
-        if self.regressor == "desired":
-            Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
-        else:
-            Y = self.basis.slotine_li(q, v, v_r, a_r)
+        signals = np.empty((4, nv))  # [s; v_r; a_r; a_h]
         s_last = self._no_s_last if self.s_last is None else self.s_last
+        self.noise_power, share = compiled.robust_fel_signals(
+            e, e_dot, v_d, a_d, self.Lambda, self.P, s_last, self.noise_power,
+            self._noise_keep, self.noise_width, signals,
+        )  # fmt: skip
+        s, v_r, a_r, a_h = signals
+        if self.regressor == "measured":
+            Y = Y_nn = self.basis.slotine_li(q, v, v_r, a_r)
+        else:
+            Y = Y_nn = self.basis.slotine_li(q_d, v_d, v_d, a_d)
+        if self.regressor == "hybrid" and share > 0.0:
+            Y = Y.copy()  # the basis reuses its buffer
+            Y_nn = self.basis.slotine_li(q_d, v_d, v_d, a_h)
         cap = self.boundary_cap() if self.sampled_boundary else 0.0
         torques = np.empty((4, nv))  # [tau_pd; tau_nn; tau_r; tau]
         theta_hat, a_hat = np.empty_like(self.theta_hat), np.empty(3)
-        self.rho_hat, self.s_norm, self.Phi_eff, self.noise_power, self.Phi = (
-            compiled.robust_fel_step(
-                e, e_dot, s, Y, self.K_D, self.P, self.theta_hat, self.theta0, self._Gamma_2d,
-                self.sigma_theta, self.a_hat, self.gamma, self.sigma, self.Phi, self.Phi_min,
-                cap, self.noise_width, self.noise_power, self._noise_keep, s_last, self._decay,
-                self.dt, self.saturated, torques, theta_hat, a_hat,
-            )
+        self.rho_hat, self.s_norm, self.Phi_eff, self.Phi = compiled.robust_fel_step(
+            e, e_dot, s, Y, Y_nn, self.K_D, self.P, self.theta_hat, self.theta0, self._Gamma_2d,
+            self.sigma_theta, self.sigma_noise, self.a_hat, self.gamma, self.sigma, self.Phi,
+            self.Phi_min, cap, self.noise_width, self.noise_power, self._decay, self.dt,
+            self.saturated, torques, theta_hat, a_hat,
         )  # fmt: skip
         self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s
         self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
@@ -435,5 +513,6 @@ class RobustFEL(SlotineLiController):
             regressor=self.regressor,
             noise_width=self.noise_width,
             noise_window=self.noise_window,
+            sigma_noise=self.sigma_noise,
         )
         return g
