@@ -98,7 +98,7 @@ def test_readme_starts_with_the_install_and_test_commands() -> None:
         "python3 -m venv .venv && .venv/bin/pip install -e . && "
         ".venv/bin/rfel-pin paper --out out/paper",
         "python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && "
-        ".venv/bin/python -m pytest -q",
+        ".venv/bin/python -m pytest -q -n auto",
     ]
 
 
