@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     def norm(x: np.ndarray) -> float:
         return math.sqrt(float(x @ p_inv @ x))
 
-    def logged(t, q, v, q_d, v_d, a_d):  # type: ignore[no-untyped-def]
+    def logged(t, q, v, q_d, v_d, a_d):
         theta = ctrl.theta_hat.copy()
         e, e_dot, _, v_r, a_r = ctrl.reference_signals(q, v, q_d, v_d, a_d)
 

@@ -60,13 +60,27 @@ OPT = "tests/test_options.py"
 MET = "tests/test_metrics.py"
 LAWS = "tests/test_laws.py"
 CE = "tests/test_controller_equations.py"
-#: the side-by-side step of the equations, default gains (RobustFEL: regressor="desired")
+#: the side-by-side step of the equations, default gains (RobustFEL: regressor="hybrid")
 CE_RFEL = f"{CE}::test_default_step_equals_the_equations[RobustFEL-twolink]"
 CE_AFEL = f"{CE}::test_default_step_equals_the_equations[AdaptiveFEL-twolink]"
 CE_GAINS = f"{CE}::test_gains_changed_between_steps_take_effect"
 RT = "tests/test_robust_terms.py"
 DIV = "tests/test_divergence.py"
 GAINS = "tests/test_gains.py"
+#: files whose per-period code has a compiled twin (rfel_pin/compiled.py) that the defaults
+#: run: a mutant there is also run against the twin's equality test
+TWINNED = frozenset(
+    {
+        "rfel_pin/controllers/robust.py",
+        "rfel_pin/controllers/learning.py",
+        "rfel_pin/bases/pinocchio_basis.py",
+        "rfel_pin/robot.py",
+        "rfel_pin/simulation/plant.py",
+        "rfel_pin/simulation/divergence.py",
+        "rfel_pin/simulation/disturbance.py",
+    }
+)
+COMPILED = "tests/test_compiled.py"
 #: tests added for claims this script found unguarded
 GUARD = "tests/test_mutation_guards.py"
 ROBUST = "rfel_pin/controllers/robust.py"
@@ -297,18 +311,35 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     # ---- RobustFEL with real sensors: regressor, noise level, dead zone, layer
     M(
-        'regressor="desired" ignored (always measured)',
+        'regressor="hybrid" (the default) ignored (always measured)',
         ROBUST,
-        (r'if self\.regressor == "desired":',),
-        "if False:",
+        (r'if self\.regressor == "measured":(?=\n\s+Y = self\.basis)',),
+        "if True:",
         (CE_RFEL,),
     ),
     M(
         'regressor="measured" ignored (always desired)',
         ROBUST,
-        (r'if self\.regressor == "desired":',),
-        "if True:",
+        (r'if self\.regressor == "measured":(?=\n\s+Y = self\.basis)',),
+        "if False:",
         ("tests/test_controllers.py::test_learning_law_matches_eq_20",),
+    ),
+    M(
+        "hybrid model without its Lambda edot share (the desired model alone)",
+        ROBUST,
+        (r'if self\.regressor == "hybrid":(?=\n\s+# "hybrid")',),
+        "if False:",
+        (
+            "tests/test_controllers.py::"
+            "test_hybrid_model_adds_the_velocity_error_outside_the_noise_band",
+        ),
+    ),
+    M(
+        "the weights' leak inside the noise band off",
+        ROBUST,
+        (r"rate = self\.sigma_noise \* \(1\.0 if s_norm <= band else band / s_norm\)",),
+        "rate = 0.0",
+        (CE_RFEL,),
     ),
     M(
         "noise_width dead zone off (bound adapts on the whole ||s||_P)",
@@ -623,8 +654,11 @@ def run_mutant(mutant: Mutant, python: str, timeout: float) -> Outcome:
         missing = [t for t in mutant.tests if not (root / t.split("::")[0]).exists()]
         if missing:
             return Outcome(mutant, "skipped", f"test file missing: {missing[0]}", 0.0)
+        tests = mutant.tests
+        if mutant.path in TWINNED:  # the default runs the compiled twin of the mutated code
+            tests = (*tests, COMPILED)
         try:
-            proc = _pytest(root, python, mutant.tests, timeout)
+            proc = _pytest(root, python, tests, timeout)
         except subprocess.TimeoutExpired:
             return Outcome(mutant, "killed", f"timeout after {timeout:g} s", timeout)
         seconds = time.perf_counter() - start
