@@ -107,13 +107,12 @@ def test_learning_law_matches_eq_20(twolink: rp.Robot) -> None:
 
 
 def test_hybrid_model_adds_the_velocity_error_outside_the_noise_band(twolink: rp.Robot) -> None:
-    """By default (regressor="hybrid") tau_nn = M(q_d) (a_d + k Lambda edot) + C(q_d, v_d) v_d
+    """With regressor="hybrid", tau_nn = M(q_d) (a_d + k Lambda edot) + C(q_d, v_d) v_d
     + g(q_d) with k = max(0, 1 - noise_width w / ||edot||_P), and the law stays on the desired
     trajectory: theta_hat changes by dt Gamma Y_SL(q_d, v_d, v_d, a_d)^T s.  k = 1 at the first
     step (no noise measured yet); at the second, k from the noise level w the first change of
     s gives, w = sqrt(alpha ||ds||_P^2 / 2) with alpha = 1 - exp(-dt / noise_window)."""
-    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0)
-    assert ctrl.regressor == "hybrid"
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, regressor="hybrid")
     lam = ctrl.Lambda
     q, v, q_d, v_d, a_d = _state(twolink, 7)
     before = ctrl.theta_hat.copy()

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rfel_pin import Robot
+from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import FEL, PD, AdaptiveFEL, RobustFEL
 from rfel_pin.exceptions import (
     ControllerDiverged,
@@ -486,3 +486,18 @@ def test_saved_files_get_the_usual_permissions(
     for name in ("run.npz", "run.csv"):
         mode = short_result.save(tmp_path / name).stat().st_mode & 0o777
         assert mode == 0o666 & ~umask
+
+
+def test_panda_under_the_paper_disturbance_keeps_its_bound_estimate() -> None:
+    """The Panda from rest on its circle, with the paper's disturbance on every joint (2 and
+    1 N m sinusoids, no friction), 4 s of RobustFEL's defaults: no burst of the bound estimate
+    (rho_hat stays below 1e3 N m; 20.7 measured) and the last period within 2 mm (1.24 mm).
+    The hybrid model (docs/math.md §9.17) bursts here: rho_hat 1.5e5 and Phi 1e8 at 0.46 s,
+    2.55 mm; that is why it is not the default."""
+    robot = load_robot("panda")
+    scenario = paper_scenario(friction=False)
+    result = simulate(
+        robot, RobustFEL(robot, dt=DT), CircleTrajectory(robot), 4.0, scenario=scenario
+    )
+    assert result.rho_hat.max() < 1e3
+    assert result.metrics()["rms_cart_last"] < 2e-3

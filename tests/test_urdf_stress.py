@@ -92,22 +92,24 @@ def test_twelve_joint_chain_tracks_nominal(tmp_path: Path) -> None:
     assert result.rho_hat.max() < 1e3
 
 
-def test_twelve_joint_chain_tracks_nominal_with_the_default_regressor(tmp_path: Path) -> None:
-    """The same chain with RobustFEL's defaults (the hybrid model, docs/math.md §9.17): the
-    same claims (0.16 mm and rho_hat <= 2e2 measured).  With the model on the desired
-    trajectory alone (``regressor="desired"``) the last period was 2.0 mm and rho_hat reached
-    1.1e3: the chain's start transient is damped mostly by ``M Lambda edot``, which that
-    model drops (see the next test)."""
-    result = _chain12_run(tmp_path)
+def test_twelve_joint_chain_tracks_nominal_with_the_hybrid_model(tmp_path: Path) -> None:
+    """The same chain with the hybrid model (``regressor="hybrid"``, docs/math.md §9.17): the
+    same claims (0.165 mm and rho_hat <= 2e2 measured).  With the default model on the
+    desired trajectory alone the last period is 2.66 mm: the chain's start transient is damped
+    mostly by ``M Lambda edot``, which that model drops (the next test).  The hybrid model is
+    not the default because the Panda bursts with it under the paper's disturbance
+    (tests/test_reliability.py)."""
+    result = _chain12_run(tmp_path, regressor="hybrid")
     assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] < 0.5e-3
     assert result.rho_hat.max() < 1e3
 
 
 def test_twelve_joint_chain_misses_with_the_desired_model_alone(tmp_path: Path) -> None:
-    """The cause, shown: the model on the desired trajectory alone (the previous default)
-    misses the same claims on the same chain."""
-    result = _chain12_run(tmp_path, regressor="desired")
+    """A known miss of the defaults (docs/urdf.md): the model on the desired trajectory alone
+    (the default) misses the same claims on the same chain."""
+    result = _chain12_run(tmp_path)
+    assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] > 1e-3 or result.rho_hat.max() > 1e3
 
 

@@ -77,7 +77,7 @@ AS_STATED: dict[str, Any] = {
 COMPILED = compiled.AVAILABLE
 
 #: Values of :attr:`RobustFEL.regressor`.
-REGRESSORS = ("hybrid", "desired", "measured")
+REGRESSORS = ("desired", "hybrid", "measured")
 
 
 class RobustFEL(SlotineLiController):
@@ -147,11 +147,14 @@ class RobustFEL(SlotineLiController):
       bounds the error ultimately instead of driving it to zero, in a set that grows with the
       noise.  ``noise_width=0`` turns it off.
 
-    * ``regressor="hybrid"`` (the default) puts one measured signal back into ``Y_d``: the
-      velocity error's share of ``a_r``, ``Y_SL(q_d, v_d, v_d, a_d + k Lambda edot)`` with
-      ``k = max(0, 1 - noise_width w / ||edot||_P)`` (:func:`damping_share`): zero inside the
-      noise band, near one in a transient far above it.  ``M Lambda edot`` is the damping of
-      a coupled chain's heavy mode (docs/math.md §9.17); ``"desired"`` is ``k = 0``.
+    * ``regressor="hybrid"`` (an option; not the default, docs/math.md §9.17) puts one measured
+      signal back into the torque's ``Y_d``: the velocity error's share of ``a_r``,
+      ``Y_SL(q_d, v_d, v_d, a_d + k Lambda edot)`` with ``k = max(0, 1 - noise_width w /
+      ||edot||_P)`` (:func:`damping_share`): zero inside the noise band, near one in a
+      transient far above it.  ``M Lambda edot`` is the damping of a coupled chain's heavy
+      mode: a 12-joint continuous chain tracks with it (0.165 mm) and misses without (2.66
+      mm), but the Panda under the paper's disturbance bursts with it (``rho_hat`` to 1.5e5 at
+      0.46 s); ``"desired"`` is ``k = 0``.
     * ``sigma_noise=0.01``: inside the noise band the weights also leak towards ``theta0``
       (:meth:`leak_weights`, docs/math.md §9.19): the noise's bias over a period otherwise
       makes them drift.
@@ -171,7 +174,7 @@ class RobustFEL(SlotineLiController):
         Phi_min: floor of the boundary layer (>= 0); default 0.
         sampled_boundary: keep the layer's gain within what period ``dt`` supports.
         boundary_gain: the constant ``c`` of that cap.
-        regressor: ``"hybrid"`` (default), ``"desired"`` or ``"measured"``: where ``Y`` is
+        regressor: ``"desired"`` (default), ``"hybrid"`` or ``"measured"``: where ``Y`` is
             evaluated (docs/math.md §9.14, §9.17).
         noise_width: the layer's least width and the bound's dead zone, in noise levels ``w``
             of ``s`` (>= 0; 0: off); default 16.
@@ -216,7 +219,7 @@ class RobustFEL(SlotineLiController):
         Phi_min: float = 0.0,
         sampled_boundary: bool = True,
         boundary_gain: float = 0.5,
-        regressor: str = "hybrid",
+        regressor: str = "desired",
         noise_width: float = 16.0,
         noise_window: float = 0.05,
         sigma_noise: float = 0.01,
