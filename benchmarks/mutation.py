@@ -72,6 +72,7 @@ GAINS = "tests/test_gains.py"
 TWINNED = frozenset(
     {
         "rfel_pin/controllers/robust.py",
+        "rfel_pin/controllers/robust_terms.py",
         "rfel_pin/controllers/learning.py",
         "rfel_pin/bases/pinocchio_basis.py",
         "rfel_pin/robot.py",
@@ -84,6 +85,7 @@ COMPILED = "tests/test_compiled.py"
 #: tests added for claims this script found unguarded
 GUARD = "tests/test_mutation_guards.py"
 ROBUST = "rfel_pin/controllers/robust.py"
+TERMS = "rfel_pin/controllers/robust_terms.py"
 LEARNING = "rfel_pin/controllers/learning.py"
 ROBOT = "rfel_pin/robot.py"
 CLI = "rfel_pin/cli"
@@ -185,15 +187,15 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "Coulomb friction column unsmoothed (tanh -> identity)",
         ROBOT,
-        (r"np\.fill_diagonal\(out\[:, n:\], smooth_sign\(w, v_eps\)\)",),
-        "np.fill_diagonal(out[:, n:], w)",
+        (r"out\[rows, rows \+ n\] = smooth_sign\(w, v_eps\)",),
+        "out[rows, rows + n] = w",
         (CE_RFEL,),
     ),
     M(
         "viscous friction column sign flipped",
         ROBOT,
-        (r"np\.fill_diagonal\(out\[:, :n\], w\)",),
-        "np.fill_diagonal(out[:, :n], -w)",
+        (r"out\[rows, rows\] = w  # diag\(w\)",),
+        "out[rows, rows] = -w",
         (CE_RFEL,),
     ),
     M(
@@ -206,21 +208,21 @@ MUTANTS: tuple[Mutant, ...] = (
     # ---- robust term (19), P-norm, bound estimate (15), (21)/(28)
     M(
         "robust term (19) sign flipped",
-        ROBUST,
+        TERMS,
         (r"return \(rho_hat / s_norm\) \* P_s",),
         "return -(rho_hat / s_norm) * P_s",
         (f"{RT}::test_robust_term_outer_case_has_size_rho_along_P_s",),
     ),
     M(
         "robust term (19) inner case rho / Phi instead of rho^2 / Phi",
-        ROBUST,
+        TERMS,
         (r"return \(rho_hat \* rho_hat / Phi\) \* P_s",),
         "return (rho_hat / Phi) * P_s",
         (f"{RT}::test_robust_term_inner_case_is_linear_in_s",),
     ),
     M(
         "robust term (19) outer/inner switch at rho ||s|| > 2 Phi",
-        ROBUST,
+        TERMS,
         (r"if rho_hat \* s_norm > Phi:",),
         "if rho_hat * s_norm > 2.0 * Phi:",
         (f"{GUARD}::test_robust_term_switches_cases_exactly_at_rho_s_equal_phi",),
@@ -248,7 +250,7 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     M(
         "rho_hat (15) without its quadratic term",
-        ROBUST,
+        TERMS,
         (r"return np\.array\(\[1\.0, e_bar_norm, e_bar_norm \* e_bar_norm\]\)",),
         "return np.array([1.0, e_bar_norm, 0.0])",
         (f"{LAWS}::test_bound_estimate_follows_15_and_21",),
@@ -256,8 +258,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "boundary layer never decays (Phi_dot = 0)",
         ROBUST,
-        (r"self\.Phi = self\.Phi \* math\.exp\(-self\.alpha \* self\.dt\)",),
-        "self.Phi = self.Phi",
+        (r"self\._decay = math\.exp\(-self\.alpha \* self\.dt\)",),
+        "self._decay = 1.0",
         (f"{LAWS}::test_boundary_layer_decays_at_alpha",),
     ),
     M(

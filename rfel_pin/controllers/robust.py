@@ -17,6 +17,7 @@ from ..robot import Robot
 from .defaults import KD_BUDGET, inverse_inertia_bound, sampled_gain
 from .gains import Gain
 from .learning import SlotineLiController
+from .robust_terms import bound_estimate, bound_regressor, damping_share, robust_term
 
 #: The sampled loop of ``s`` under ``K_D`` and the boundary layer's gain together: their shares
 #: ``dt lambda_max(M^-1 K)`` add up to at most this (of the stability limit 2), see
@@ -24,43 +25,17 @@ from .learning import SlotineLiController
 LOOP_BUDGET = 1.5
 
 
-def bound_regressor(e_bar_norm: float) -> FloatArray:
-    """``Y_rho = [1, ||ebar||, ||ebar||^2]`` of (15), shape ``(3,)``."""
-    return np.array([1.0, e_bar_norm, e_bar_norm * e_bar_norm])
-
-
-def bound_estimate(a_hat: FloatArray, e_bar_norm: float) -> float:
-    """(15): ``rho_hat = a0 + a1 ||ebar|| + a2 ||ebar||^2 = Y_rho^T a_hat`` [N m]."""
-    return float(bound_regressor(e_bar_norm) @ a_hat)
-
-
-def robust_term(rho_hat: float, P_s: FloatArray, s_norm: float, Phi: float) -> FloatArray:
-    """(19) in the ``P``-weighted norm ``||s||_P = sqrt(s^T P s)``, shape ``(nv,)`` [N m]::
-
-        tau_r = rho_hat P s / ||s||_P      if rho_hat ||s||_P > Phi
-              = rho_hat^2 P s / Phi        otherwise (the boundary layer)
-
-    Args:
-        rho_hat: the bound estimate (15) [N m].
-        P_s: ``P s``, shape ``(nv,)``.
-        s_norm: ``||s||_P``.
-        Phi: the boundary layer's width (> 0, or 0 only when ``rho_hat ||s||_P`` is 0).
-    """
-    if rho_hat * s_norm > Phi:
-        return (rho_hat / s_norm) * P_s
-    if Phi > 0.0:
-        return (rho_hat * rho_hat / Phi) * P_s
-    return np.zeros_like(P_s)  # rho_hat ||s||_P = 0 = Phi: the limit of both cases
-
-
-def damping_share(e_dot_norm: float, band: float) -> float:
-    """The share ``max(0, 1 - band / ||edot||_P)`` of ``Lambda edot`` the hybrid model keeps
-    (docs/math.md §9.17): 0 while the velocity error is inside the noise band, towards 1 when
-    it is far outside (a soft threshold: continuous in ``edot``)."""
-    if e_dot_norm <= band:
-        return 0.0
-    return 1.0 - band / e_dot_norm
-
+__all__ = [
+    "AS_STATED",
+    "COMPILED",
+    "LOOP_BUDGET",
+    "REGRESSORS",
+    "RobustFEL",
+    "bound_estimate",
+    "bound_regressor",
+    "damping_share",
+    "robust_term",
+]
 
 #: The options that make :class:`RobustFEL` Theorem 1 exactly as the paper states it: no
 #: boundary-layer floor, no sigma-leak, the regressor on the measured state and no
