@@ -11,7 +11,17 @@ inputs (over every option they take) and requires them equal to 1e-12:
   signals and the noise level, then (10), (15), (19)-(21) and the layer's decay (the
   regressor ``Y`` itself is Pinocchio's);
 * :func:`with_friction`: the friction columns of :func:`rfel_pin.robot.friction_columns`
-  appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does.
+  appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does;
+* :func:`plant_torque`, :func:`rk4_stage`, :func:`rk4_combine`: the force of
+  :meth:`Plant.acceleration <rfel_pin.simulation.Plant.acceleration>` and the state sums of
+  :func:`~rfel_pin.simulation.plant.rk4_step` on a vector-space arm (``aba`` stays Pinocchio's);
+* :func:`saturate`, :func:`first_beyond`, :func:`sinusoids`: :meth:`Plant.saturate
+  <rfel_pin.simulation.Plant.saturate>`, :meth:`DivergenceLimits.exceeded
+  <rfel_pin.simulation.divergence.DivergenceLimits.exceeded>` and
+  :class:`~rfel_pin.simulation.disturbance.Sinusoids`.
+
+RobustFEL's kernels write their arrays into arrays the caller allocates: numba's boxing of a
+returned array costs more than their arithmetic.
 
 numba is a dependency of the package.  Where it cannot be imported, :data:`AVAILABLE` is false
 and every caller runs its readable form.
