@@ -35,7 +35,8 @@ def close(a: Any, b: Any, what: str) -> None:
 OPTIONS = {
     "defaults": {},
     "measured regressor": {"regressor": "measured"},
-    "desired regressor": {"regressor": "desired", "sigma_noise": 0.0},
+    "desired regressor, no leak": {"regressor": "desired", "sigma_noise": 0.0},
+    "hybrid regressor": {"regressor": "hybrid"},
     "strong noise leak": {"sigma_noise": 5.0, "noise_width": 40.0},
     "as stated": AS_STATED,
     "matrix Gamma and leaks": {"Gamma": "matrix", "sigma_theta": 0.3, "sigma": 0.5},
