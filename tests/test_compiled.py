@@ -221,3 +221,15 @@ def test_sinusoids_compiled_equal_readable(monkeypatch: pytest.MonkeyPatch) -> N
     monkeypatch.setattr(compiled, "AVAILABLE", False)
     for t, value in zip(ts, fast, strict=True):
         close(value, d(float(t)), f"d({t})")
+
+
+def test_plant_compiled_takes_a_disturbance_that_returns_a_list() -> None:
+    """A user's d(t) may return a plain list (Plant checks d(0) converts): the compiled RK4
+    gives what the readable one gives."""
+    robot = load_robot("twolink")
+    plants = [Plant(robot, disturbance=lambda t: [np.sin(t), 0.5]) for _ in range(2)]
+    plants[0].compiled = False
+    q, v, tau = robot.neutral() + 0.3, np.zeros(2), np.array([1.0, -2.0])
+    (q0, v0), (q1, v1) = (p.advance(q, v, tau, 0.2, 1e-3, 2) for p in plants)
+    close(q1, q0, "q")
+    close(v1, v0, "v")

@@ -203,8 +203,10 @@ class Plant:
         return q, v
 
     def _disturbance(self, t: float) -> FloatArray:
-        """``d(t)`` [N m], zeros without a disturbance."""
-        return self._no_disturbance if self.disturbance is None else self.disturbance(t)
+        """``d(t)`` [N m] as a float array (a user's may return a list), zeros without one."""
+        if self.disturbance is None:
+            return self._no_disturbance
+        return np.asarray(self.disturbance(t), dtype=float)
 
     def stiffness(self, q: FloatArray) -> float:
         """Largest rate [1/s] of the friction dynamics at ``q``: ``lambda_max(M^-1 D)``.
