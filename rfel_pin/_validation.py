@@ -73,19 +73,6 @@ def _vector_precise(name: str, value: Any, size: int) -> FloatArray:
     return arr
 
 
-def finite(name: str, value: Any) -> float:
-    """Return ``value`` as a finite float (a time [s], say)."""
-    if isinstance(value, bool):
-        raise InvalidInput(f"{name} must be a number; got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInput(f"{name} must be a number; got {value!r}") from exc
-    if not math.isfinite(x):
-        raise NonFiniteInput(f"{name} must be finite; got {x}")
-    return x
-
-
 def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
     """Return ``value`` as a positive (or, with ``allow_zero``, non-negative) finite float."""
     valid = "non-negative (>= 0)" if allow_zero else "positive (> 0)"

@@ -19,6 +19,7 @@ from .. import _validation as check
 from .. import compiled
 from .._validation import FloatArray
 from ..robot import COULOMB_SMOOTHING, Robot
+from ..trajectories.base import check_time
 
 Disturbance = Callable[[float], FloatArray]
 
@@ -240,7 +241,7 @@ def checked_advance(
     ``(nv,)`` finite, ``t`` finite, ``dt`` > 0 [s], ``substeps`` an integer >= 1."""
     q = check.vector("q", q, robot.nq)
     v, tau = check.vector("v", v, robot.nv), check.vector("tau", tau, robot.nv)
-    t = check.finite("t", t)
+    t = check_time(t)
     dt = check.positive("dt", dt)
     if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
         raise check.InvalidInput(f"substeps must be an integer >= 1; got {substeps!r}")
