@@ -194,7 +194,7 @@ class RobustFEL(SlotineLiController):
         Phi_min: float = 0.0,
         sampled_boundary: bool = True,
         boundary_gain: float = 0.5,
-        regressor: str = "desired",
+        regressor: str = "hybrid",
         noise_width: float = 16.0,
         noise_window: float = 0.05,
         sigma_noise: float = 0.01,
@@ -300,16 +300,16 @@ class RobustFEL(SlotineLiController):
         else:
             Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)
         tau_pd = self.K_D @ s  # (nv,) [N m], the "PD" part K_D s
-        tau_nn = Y @ self.theta_hat  # (nv,) [N m], the paper's W phi
         if self.regressor == "hybrid":
-            # "hybrid" (§9.17): the torque adds M(q_d) k Lambda edot, a_r's velocity-error
-            # share outside the noise band; the law (20) keeps Y on the desired trajectory
+            # "hybrid" (§9.17): + k M0(q_d) Lambda edot, a_r's velocity-error share outside
+            # the noise band, through the URDF's inertia M0 (positive definite whatever
+            # theta_hat is; the learned one is not, and then this term is negative damping)
             e_dot_norm = math.sqrt(e_dot @ self.P @ e_dot)  # ||edot||_P
             share = damping_share(e_dot_norm, self.noise_width * noise)
             if share > 0.0:
-                Y = Y.copy()  # the basis reuses its buffer
-                a_h = a_d + share * (a_r - a_d)  # (nv,) [rad/s^2]
-                tau_nn = self.basis.slotine_li(q_d, v_d, v_d, a_h) @ self.theta_hat
+                M0 = self.robot.mass_matrix(q_d)  # (nv, nv) [kg m^2]
+                tau_pd = tau_pd + share * (M0 @ (self.Lambda @ e_dot))
+        tau_nn = Y @ self.theta_hat  # (nv,) [N m], the paper's W phi
         # (15) bound estimate, ebar = [e; edot]
         e_bar_norm = math.sqrt(e @ e + e_dot @ e_dot)
         rho_hat = bound_estimate(self.a_hat, e_bar_norm)  # [N m]
@@ -387,9 +387,6 @@ class RobustFEL(SlotineLiController):
             Y = Y_nn = self.basis.slotine_li(q, v, v_r, a_r)
         else:
             Y = Y_nn = self.basis.slotine_li(q_d, v_d, v_d, a_d)
-        if self.regressor == "hybrid" and share > 0.0:
-            Y = Y.copy()  # the basis reuses its buffer
-            Y_nn = self.basis.slotine_li(q_d, v_d, v_d, a_h)
         cap = self.boundary_cap() if self.sampled_boundary else 0.0
         torques = np.empty((4, nv))  # [tau_pd; tau_nn; tau_r; tau]
         theta_hat, a_hat = np.empty_like(self.theta_hat), np.empty(3)
@@ -399,6 +396,11 @@ class RobustFEL(SlotineLiController):
             self.Phi_min, cap, self.noise_width, self.noise_power, self._decay, self.dt,
             self.saturated, torques, theta_hat, a_hat,
         )  # fmt: skip
+        if self.regressor == "hybrid" and share > 0.0:
+            # §9.17's damping k M0(q_d) Lambda edot (a_h - a_d = k Lambda edot), in tau_pd
+            tau_h = self.robot.mass_matrix(q_d) @ (a_h - a_d)  # (nv,) [N m]
+            torques[0] += tau_h
+            torques[3] += tau_h
         self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s
         self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
         self.tau_pd, self.tau_nn, self.tau_r, self.tau = torques
