@@ -25,7 +25,7 @@ from rfel_pin.robot import smooth_sign
 def _inputs(robot: Robot, steps: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:
     """Seeded ``(q, v, q_d, v_d, a_d)`` near a random configuration."""
     rng = np.random.default_rng(seed)
-    q0 = pin.neutral(robot.model) + 0.1
+    q0 = pin.normalize(robot.model, pin.neutral(robot.model) + 0.1)  # a configuration
     rows = []
     for _ in range(steps):
         q = pin.integrate(robot.model, q0, 0.05 * rng.standard_normal(robot.nv))
@@ -88,14 +88,15 @@ class _Reference:
             y = self.regressor(q_d, v_d, v_d, a_d)  # the model on the desired trajectory
         else:
             y = self.regressor(q, v, v_r, a_r)
-        y_torque = y
+        tau = c.K_D @ s + y @ self.theta
         if isinstance(c, RobustFEL) and c.regressor == "hybrid":
-            # the torque's model adds the share max(0, 1 - noise_width w / ||edot||_P) of
-            # Lambda edot to a_d; the law keeps y
+            # the damping share max(0, 1 - noise_width w / ||edot||_P) of M0(q_d) Lambda
+            # edot, M0 the URDF's inertia (rnea's acceleration part); the law keeps y
             ned = math.sqrt(e_dot @ c.P @ e_dot)
             share = max(0.0, 1.0 - c.noise_width * w / ned) if ned > 0 else 0.0
-            y_torque = self.regressor(q_d, v_d, v_d, a_d + share * (c.Lambda @ e_dot))
-        tau = c.K_D @ s + y_torque @ self.theta
+            zero = np.zeros(c.robot.nv)
+            m0_lam_edot = c.robot.rnea(q_d, zero, c.Lambda @ e_dot) - c.robot.rnea(q_d, zero, zero)
+            tau = tau + share * m0_lam_edot
         gamma = c.Gamma if isinstance(c.Gamma, float) else np.asarray(c.Gamma)
         grad = y.T @ s - c.sigma_theta * (self.theta - c.theta0)
         if isinstance(c, RobustFEL):

@@ -106,23 +106,28 @@ def test_learning_law_matches_eq_20(twolink: rp.Robot) -> None:
     np.testing.assert_allclose(ctrl.theta_hat - before, 1e-3 * 3.0 * y.T @ ctrl.s, atol=1e-12)
 
 
-def test_hybrid_model_adds_the_velocity_error_outside_the_noise_band(twolink: rp.Robot) -> None:
-    """With regressor="hybrid", tau_nn = M(q_d) (a_d + k Lambda edot) + C(q_d, v_d) v_d
-    + g(q_d) with k = max(0, 1 - noise_width w / ||edot||_P), and the law stays on the desired
-    trajectory: theta_hat changes by dt Gamma Y_SL(q_d, v_d, v_d, a_d)^T s.  k = 1 at the first
-    step (no noise measured yet); at the second, k from the noise level w the first change of
-    s gives, w = sqrt(alpha ||ds||_P^2 / 2) with alpha = 1 - exp(-dt / noise_window)."""
+def test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band(
+    twolink: rp.Robot,
+) -> None:
+    """With regressor="hybrid" (the default), tau_pd = K_D s + k M0(q_d) Lambda edot, M0 the
+    URDF's inertia, k = max(0, 1 - noise_width w / ||edot||_P); the model and the law stay
+    on the desired trajectory: tau_nn = Y_d theta_hat and theta_hat changes by dt Gamma Y_d^T
+    s, Y_d = Y_SL(q_d, v_d, v_d, a_d).  k = 1 at the first step (no noise measured yet); at the
+    second, k from the noise level w the first change of s gives, w = sqrt(alpha ||ds||_P^2 /
+    2) with alpha = 1 - exp(-dt / noise_window).  M0 Lambda edot is rnea's acceleration part
+    here, rnea(q_d, 0, Lambda edot) - rnea(q_d, 0, 0)."""
     ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, regressor="hybrid")
-    lam = ctrl.Lambda
+    lam, zero = ctrl.Lambda, np.zeros(2)
     q, v, q_d, v_d, a_d = _state(twolink, 7)
     before = ctrl.theta_hat.copy()
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
     e_dot = v_d - v
-    expected = twolink.rnea(q_d, v_d, a_d + lam @ e_dot)
-    np.testing.assert_allclose(ctrl.tau_nn, expected, atol=1e-9)
+    damping = twolink.rnea(q_d, zero, lam @ e_dot) - twolink.rnea(q_d, zero, zero)
+    np.testing.assert_allclose(ctrl.tau_pd, ctrl.K_D @ ctrl.s + damping, atol=1e-9)
+    np.testing.assert_allclose(ctrl.tau_nn, twolink.rnea(q_d, v_d, a_d), atol=1e-9)
     y_d = twolink.slotine_li_regressor(q_d, v_d, v_d, a_d)
     np.testing.assert_allclose(ctrl.theta_hat - before, 1e-3 * 3.0 * y_d.T @ ctrl.s, atol=1e-12)
-    s1, theta = ctrl.s.copy(), ctrl.theta_hat.copy()
+    s1 = ctrl.s.copy()
     v2 = v + np.array([0.01, -0.02])  # s changes by -(v2 - v): a noise level w > 0
     ctrl.step(1e-3, q, v2, q_d, v_d, a_d)
     P = ctrl.P
@@ -131,8 +136,25 @@ def test_hybrid_model_adds_the_velocity_error_outside_the_noise_band(twolink: rp
     e_dot2 = v_d - v2
     k = max(0.0, 1 - ctrl.noise_width * w / np.sqrt(e_dot2 @ P @ e_dot2))
     assert 0.0 < k < 1.0
-    y = twolink.slotine_li_regressor(q_d, v_d, v_d, a_d + k * lam @ e_dot2)
-    np.testing.assert_allclose(ctrl.tau_nn, y @ theta, atol=1e-9)
+    damping = twolink.rnea(q_d, zero, lam @ e_dot2) - twolink.rnea(q_d, zero, zero)
+    np.testing.assert_allclose(ctrl.tau_pd, ctrl.K_D @ ctrl.s + k * damping, atol=1e-9)
+
+
+def test_hybrid_damping_does_not_depend_on_the_learned_weights(panda: rp.Robot) -> None:
+    """The hybrid model's damping k M0(q_d) Lambda edot is the URDF's, whatever theta_hat is
+    (docs/math.md §9.17): with weights whose inertia is not positive definite (theta0
+    negated) the feedback part tau_pd is the same as with theta0.  Through the learned
+    inertia this term was negative damping on the Panda (rho_hat burst to 1.5e5 N m)."""
+    q, v, q_d, v_d, a_d = _state(panda, 3)
+    parts = []
+    for sign in (1.0, -1.0):
+        ctrl = RobustFEL(panda, dt=1e-3)
+        assert ctrl.regressor == "hybrid"
+        ctrl.theta_hat = sign * ctrl.theta0
+        ctrl.step(0.0, q, v, q_d, v_d, a_d)
+        parts.append((ctrl.tau_pd.copy(), ctrl.tau_nn.copy()))
+    np.testing.assert_allclose(parts[0][0], parts[1][0], atol=1e-12)
+    np.testing.assert_allclose(parts[0][1], -parts[1][1], rtol=1e-9)  # the model did flip
 
 
 def test_desired_model_and_law_are_on_the_desired_trajectory(twolink: rp.Robot) -> None:
