@@ -87,6 +87,10 @@ def task_plane_axes(result: SimulationResult) -> list[tuple[int, str]]:
     return [(i, _AXIS_NAMES[i]) for i in range(3)]
 
 
+#: What Fig. 2 shows for a run without a Cartesian target.
+NO_TARGET_NOTE = "joint-space trajectory: no Cartesian target\n(see joint_errors)"
+
+
 # ---------------------------------------------------------------------- single runs
 def plot_errors_xy(result: SimulationResult) -> Figure:
     """Fig. 2 of the paper: the x and y tracking errors ``x_d - x`` [mm] over time [s].
@@ -106,7 +110,10 @@ def plot_errors_xy(result: SimulationResult) -> Figure:
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("tracking error $x_d - x$ [mm]")
     ax.set_title(_title(result, "Fig. 2: Cartesian tracking errors"))
-    ax.legend(loc="upper right")
+    if np.isfinite(err).all():
+        ax.legend(loc="upper right")
+    else:  # a joint-space trajectory: no x_d to plot against
+        ax.text(0.5, 0.5, NO_TARGET_NOTE, transform=ax.transAxes, ha="center", va="center")
     return fig
 
 
@@ -202,11 +209,18 @@ COMPARISON_METRICS = (
     ("max_cart_last", "max error\nlast period [mm]", 1e3),
     ("torque_tv_last", "torque variation\nlast period [N m]", 1.0),
 )
+#: The same for runs without a Cartesian target (joint-space trajectories): joint errors.
+COMPARISON_METRICS_JOINT = (
+    ("rms_joint_last", "RMS joint error\nlast period [mrad]", 1e3),
+    ("max_joint", "max joint error\nwhole run [mrad]", 1e3),
+    ("torque_tv_last", "torque variation\nlast period [N m]", 1.0),
+)
 
 
 def plot_comparison(results: Mapping[str, SimulationResult], last: float | None = None) -> Figure:
     """Controllers side by side: Cartesian error norm [mm] over time [s], and bar charts of
-    accuracy and torque smoothness over the final window.
+    accuracy and torque smoothness over the final window.  Runs on a joint-space trajectory
+    (no Cartesian target, ``x_d`` NaN) show the joint error norm [mrad] instead.
 
     Args:
         results: controller name -> its run (same trajectory, same duration).
@@ -224,10 +238,11 @@ def plot_comparison(results: Mapping[str, SimulationResult], last: float | None 
         bars = [fig.add_subplot(grid[0, i + 1]) for i in range(len(COMPARISON_METRICS))]
     names = list(results)
     colors = [f"C{i % 10}" for i in range(len(names))]
+    cartesian = all(np.isfinite(r.x_d).all() for r in results.values())
     floor = math.inf
     for name, color in zip(names, colors, strict=True):
         r = results[name]
-        err = 1e3 * np.linalg.norm(r.cartesian_error, axis=1)
+        err = 1e3 * np.linalg.norm(r.cartesian_error if cartesian else r.e, axis=1)
         ax.plot(r.t, err, lw=1.0, color=color, label=name)
         # the run starts on the reference (zero error): scale to the settled errors
         settled = err[r.t >= r.t[0] + 0.1 * r.duration]
@@ -236,12 +251,13 @@ def plot_comparison(results: Mapping[str, SimulationResult], last: float | None 
         ax.set_yscale("log")
         ax.set_ylim(bottom=0.5 * floor)
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel(r"$\|x_d - x\|$ [mm]")
-    ax.set_title("Cartesian tracking error")
+    ax.set_ylabel(r"$\|x_d - x\|$ [mm]" if cartesian else r"$\|e\|$ [mrad]")
+    ax.set_title("Cartesian tracking error" if cartesian else "joint tracking error")
     ax.legend(loc="best", fontsize=8)
     metrics = {name: results[name].metrics(last) for name in names}
     pos = np.arange(len(names))
-    for bar_ax, (key, label, scale) in zip(bars, COMPARISON_METRICS, strict=True):
+    shown = COMPARISON_METRICS if cartesian else COMPARISON_METRICS_JOINT
+    for bar_ax, (key, label, scale) in zip(bars, shown, strict=True):
         values = [scale * metrics[n][key] for n in names]
         bar_ax.bar(pos, values, color=colors)
         bar_ax.set_xticks(pos, names, rotation=35, ha="right", fontsize=8)

@@ -16,7 +16,17 @@ import numpy as np
 from .._atomic import atomic_write
 from ..exceptions import InvalidInput
 from .page import scene_html
-from .scene import TRAIL_NODE, MeshcatScene, desired_path, frame_indices
+from .scene import (
+    TRAIL_NODE,
+    MeshcatScene,
+    desired_path,
+    desired_positions,
+    frame_indices,
+    has_cartesian_target,
+)
+
+#: The caption's line for a run without a Cartesian target (a joint-space trajectory).
+JOINT_SPACE_NOTE = "joint-space trajectory: desired path = end effector under q_d"
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -47,6 +57,8 @@ def export_html(
     The page plays at once (real time, repeating when ``loop``), with meshcat's controls
     (play, pause, reset, time scrubber, speed).  It shows the arm's URDF meshes, the desired
     path, the actual trail (one polyline revealed as the run goes) and the desired point.
+    A run on a joint-space trajectory (no Cartesian target: ``x_d`` is NaN) shows as desired
+    path and point the end effector under ``q_d`` (forward kinematics), and its caption says so.
     The file is written to a temporary name and renamed, so it is never seen half written.
 
     Args:
@@ -80,23 +92,25 @@ def export_html(
     idx = frame_indices(result.t, fps)
     times = result.t[idx] - result.t[0]
     scene = MeshcatScene(robot, collisions=collisions)
-    points, closed = desired_path(result)
+    points, closed = desired_path(result, robot=robot)
     if points.shape[0] >= 2:
         scene.set_desired_path(points, closed=closed)
+    marker = desired_positions(result, robot, idx)  # (F, 3) [m]
     trail = np.asarray(result.x[idx], dtype=float)
     scene.set_trail(trail)
     scene.display(result.q[idx[0]])
-    scene.set_marker(result.x_d[idx[0]])
+    scene.set_marker(marker[0])
     scene.frame_run(result.q[idx], trail)
-    scene.set_animation(
-        scene.animation(result.q[idx], result.x_d[idx], times=times, fps=fps), loop=loop
-    )
+    scene.set_animation(scene.animation(result.q[idx], marker, times=times, fps=fps), loop=loop)
     controller = _controller_name(result.meta)
     name = " - ".join(s for s in (robot.name, controller) if s)
+    caption = f"{name}\n" if name else ""
+    if not has_cartesian_target(result):
+        caption += f"{JOINT_SPACE_NOTE}\n"
     html = scene_html(
         scene.window,
         title=title if title is not None else f"{name} (rfel_pin replay)",
-        caption=f"{name}\n" if name else "",
+        caption=caption,
         trail_node=TRAIL_NODE,
         trail_times=times,
         t0=float(result.t[0]),

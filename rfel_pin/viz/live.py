@@ -20,7 +20,13 @@ import numpy as np
 from .._validation import FloatArray
 from ..exceptions import InvalidInput
 from ._meshcat import meshcat, zmq
-from .scene import MeshcatScene, desired_path, frame_indices
+from .scene import (
+    MeshcatScene,
+    desired_path,
+    desired_positions,
+    end_effector_positions,
+    frame_indices,
+)
 from .windows import MeshcatUnavailable, connect
 
 if TYPE_CHECKING:
@@ -37,7 +43,9 @@ class LiveViewer:
     Pass it to ``simulate(..., observers=[LiveViewer()])``.  The scene shows the arm's URDF
     meshes, the desired circle (sampled from the trajectory's ``cartesian`` over one period),
     the actual end-effector trail (one polyline) and a sphere at the desired point; the camera
-    looks at the circle face on and fits the arm.
+    looks at the circle face on and fits the arm.  A joint-space trajectory (no
+    ``cartesian``, e.g. :class:`~rfel_pin.trajectories.JointTrajectory`) shows as desired path
+    and point the end effector under ``q_d`` (forward kinematics), over one period or the run.
 
     Args:
         viewer: a ``meshcat.Visualizer`` to draw in; default: :func:`~rfel_pin.viz.connect`
@@ -89,6 +97,7 @@ class LiveViewer:
         self._trail: deque[FloatArray] = deque(maxlen=trail_points)
         self._desired: list[FloatArray] = []
         self._has_path = False
+        self._joint_space: tuple[Robot, Any] | None = None  # (robot, trajectory): x_d by FK
         self._t0: float | None = None
         self._wall0 = 0.0
         self._next_t = -math.inf
@@ -114,8 +123,14 @@ class LiveViewer:
         self._trail.clear()
         self._desired = []
         self.frames = 0
-        if self.enabled:
-            self._guard(self._start, robot, _trajectory_path(trajectory), _postures(trajectory))
+        self._joint_space = None
+        if not self.enabled:
+            return
+        path, closed = _trajectory_path(trajectory), True
+        if path is None and _joint_space(trajectory):
+            self._joint_space = (robot, trajectory)
+            path, closed = _forward_path(robot, trajectory, duration)
+        self._guard(self._start, robot, path, closed, _postures(trajectory))
 
     def on_step(self, k: int, t: float, q: FloatArray, x: FloatArray, x_d: FloatArray) -> None:
         """Draw a frame when ``1 / fps`` of simulated time has passed since the last one."""
@@ -130,14 +145,16 @@ class LiveViewer:
         self._guard(self._end, result)
 
     # ------------------------------------------------------------------ drawing
-    def _start(self, robot: Robot, path: FloatArray | None, postures: FloatArray | None) -> None:
+    def _start(
+        self, robot: Robot, path: FloatArray | None, closed: bool, postures: FloatArray | None
+    ) -> None:
         if self.scene is None or self.scene.robot is not robot:
             self.scene = MeshcatScene(robot, self.viewer, collisions=self.collisions)
         scene = self.scene
         scene.set_trail([])
         self._has_path = path is not None
         if path is not None:
-            scene.set_desired_path(path, closed=True)
+            scene.set_desired_path(path, closed=closed)
         qs = postures if postures is not None else robot.neutral()[None, :]
         scene.display(qs[0])
         scene.frame_run(qs, path if path is not None else np.zeros((0, 3)))
@@ -151,13 +168,22 @@ class LiveViewer:
         self.frames += 1
         self._next_t = self._t0 + math.floor((t - self._t0) * self.fps + 1 + 1e-9) / self.fps
         scene.display(q)
+        if self._joint_space is not None:  # no Cartesian target: the end effector under q_d
+            robot, trajectory = self._joint_space
+            x_d = robot.ee_position(trajectory.sample(t)[0])
         self._trail.append(np.array(x, dtype=float))
         scene.set_trail(np.array(self._trail))
-        if not self._has_path:
-            self._desired.append(np.array(x_d, dtype=float))
-            if len(self._desired) >= 2:
-                scene.set_desired_path(np.array(self._desired), closed=False)
-        scene.set_marker(x_d)
+        target = np.asarray(x_d, dtype=float)
+        if np.isfinite(target).all():  # else no desired point to draw at this step
+            if not self._has_path:
+                self._desired.append(target.copy())
+                if len(self._desired) >= 2:
+                    scene.set_desired_path(np.array(self._desired), closed=False)
+            scene.set_marker(target)
+        self._pace(t)
+
+    def _pace(self, t: float) -> None:
+        assert self._t0 is not None
         if self.realtime:
             ahead = self._wall0 + (t - self._t0) / self.speed - time.perf_counter()
             if ahead > 0:
@@ -168,14 +194,14 @@ class LiveViewer:
         assert scene is not None
         last = result.n_samples - 1
         if not self._has_path:
-            points, closed = desired_path(result)
+            points, closed = desired_path(result, robot=scene.robot)
             if points.shape[0] >= 2:
                 scene.set_desired_path(points, closed=closed)
         scene.display(result.q[last])
         if self._trail and not np.allclose(self._trail[-1], result.x[last]):
             self._trail.append(np.array(result.x[last], dtype=float))
             scene.set_trail(np.array(self._trail))
-        scene.set_marker(result.x_d[last])
+        scene.set_marker(desired_positions(result, scene.robot, [last])[0])
 
     # ------------------------------------------------------------------ robustness
     def _guard(self, fn: Any, *args: Any) -> None:
@@ -230,6 +256,29 @@ def _trajectory_path(trajectory: Any, samples: int = 240) -> FloatArray | None:
         pts = [trajectory.cartesian(float(t)) for t in ts]
     arr = np.asarray(pts, dtype=float).reshape(-1, 3)
     return arr if np.isfinite(arr).all() else None
+
+
+def _joint_space(trajectory: Any) -> bool:
+    """Whether ``trajectory`` gives joint references but no Cartesian target at ``t = 0``."""
+    if trajectory is None or not hasattr(trajectory, "sample"):
+        return False
+    cartesian = getattr(trajectory, "cartesian", None)
+    return cartesian is None or cartesian(0.0) is None
+
+
+def _forward_path(
+    robot: Robot, trajectory: Any, duration: float, samples: int = 240
+) -> tuple[FloatArray | None, bool]:
+    """The end effector's path under the trajectory's ``q_d`` [m], shape ``(samples, 3)``:
+    over one period (closed) when it has one, else over ``[0, duration]`` (open)."""
+    period = getattr(trajectory, "period", None)
+    span = float(period) if period else float(duration)
+    if not (math.isfinite(span) and span > 0):
+        return None, False
+    ts = np.linspace(0.0, span, samples, endpoint=not period)
+    many = getattr(trajectory, "sample_many", None)
+    q_d = many(ts)[0] if many is not None else [trajectory.sample(float(t))[0] for t in ts]
+    return end_effector_positions(robot, q_d), bool(period)
 
 
 def _postures(trajectory: Any, samples: int = 12) -> FloatArray | None:
@@ -294,22 +343,23 @@ def replay(
     if not live.enabled or live.scene is None:
         return live
     scene = live.scene
-    points, closed = desired_path(result)
+    points, closed = desired_path(result, robot=robot)
     if points.shape[0] >= 2:
         live._guard(lambda: scene.set_desired_path(points, closed=closed))
         live._has_path = True
     idx = frame_indices(result.t, fps)
+    marker = desired_positions(result, robot, idx)  # (F, 3) [m]; FK of q_d on a joint run
     live._guard(scene.frame_run, result.q[idx], result.x[idx])
     if not live.enabled:
         return live
     if as_animation:
         times = (result.t[idx] - result.t[0]) / speed
-        anim = scene.animation(result.q[idx], result.x_d[idx], times=times, fps=fps)
+        anim = scene.animation(result.q[idx], marker, times=times, fps=fps)
         live._guard(scene.set_trail, result.x[idx])
         live._guard(lambda: scene.set_animation(anim, loop=loop))
         return live
-    for k in idx:
-        live.on_step(int(k), float(result.t[k]), result.q[k], result.x[k], result.x_d[k])
+    for k, x_d in zip(idx, marker, strict=True):
+        live.on_step(int(k), float(result.t[k]), result.q[k], result.x[k], x_d)
         if not live.enabled:
             break
     live.on_end(result)

@@ -74,19 +74,60 @@ def frame_indices(t: FloatArray, fps: float) -> np.ndarray:
     return idx
 
 
-def desired_path(result: SimulationResult, max_points: int = 400) -> tuple[FloatArray, bool]:
+def end_effector_positions(robot: Robot, q: Any) -> FloatArray:
+    """The end effector's position [m] at each configuration of ``q`` (shape ``(F, nq)``):
+    forward kinematics, shape ``(F, 3)``."""
+    q = np.asarray(q, dtype=float).reshape(-1, robot.nq)
+    return np.array([robot.ee_position(row) for row in q], dtype=float).reshape(-1, 3)
+
+
+def has_cartesian_target(result: SimulationResult) -> bool:
+    """Whether the run's trajectory gave a Cartesian target: ``x_d`` finite at every sample
+    (a joint-space trajectory, e.g. :class:`~rfel_pin.trajectories.JointTrajectory`, records
+    NaN)."""
+    return bool(np.isfinite(np.asarray(result.x_d, dtype=float)).all())
+
+
+def desired_positions(
+    result: SimulationResult, robot: Robot | None = None, index: Any = None
+) -> FloatArray:
+    """The desired end-effector positions [m] of the samples ``index`` (default all),
+    shape ``(F, 3)``.
+
+    These are the recorded ``x_d``.  Where the trajectory gave no Cartesian target (``x_d``
+    NaN: a joint-space trajectory) they are the end effector's positions under the desired
+    configurations ``q_d`` (forward kinematics) when ``robot`` is given; without ``robot``
+    such rows are left out.
+    """
+    rows = np.arange(result.n_samples) if index is None else np.asarray(index, dtype=int)
+    x_d = np.array(result.x_d, dtype=float)[rows].reshape(-1, 3)
+    missing = ~np.isfinite(x_d).all(axis=1)
+    if not missing.any():
+        return x_d
+    if robot is None:
+        return x_d[~missing]
+    x_d[missing] = end_effector_positions(robot, np.asarray(result.q_d)[rows[missing]])
+    return x_d
+
+
+def desired_path(
+    result: SimulationResult, max_points: int = 400, robot: Robot | None = None
+) -> tuple[FloatArray, bool]:
     """The desired end-effector path of a run, as points [m] and whether it is closed.
 
     With a known trajectory period (``result.meta["period"]``) covered by the run, this is
-    ``x_d`` over the last period (the circle, closed); otherwise all of ``x_d`` (open).
+    the path over the last period (the circle, closed); otherwise over the whole run
+    (open).  The points are :func:`desired_positions`: on a joint-space trajectory, the end
+    effector's path under ``q_d`` when ``robot`` is given, else none (shape ``(0, 3)``).
     """
-    x_d = np.asarray(result.x_d, dtype=float)
     period = result.period
     closed = bool(period and result.duration >= period - 1e-9)
-    pts = x_d[result.window(period)] if closed and period else x_d
-    if pts.shape[0] > max_points:
-        pts = pts[np.linspace(0, pts.shape[0] - 1, max_points).round().astype(int)]
-    return pts, closed
+    rows = np.arange(result.n_samples)
+    if closed and period:
+        rows = rows[result.window(period)]
+    if rows.shape[0] > max_points:
+        rows = rows[np.linspace(0, rows.shape[0] - 1, max_points).round().astype(int)]
+    return desired_positions(result, robot, rows), closed
 
 
 # ---------------------------------------------------------------------- the scene
@@ -366,4 +407,11 @@ def _line(points: FloatArray, color: int) -> mg.Line:
     return mg.Line(geometry, mg.LineBasicMaterial(color=color, linewidth=2))
 
 
-__all__ = ["MeshcatScene", "desired_path", "frame_indices"]
+__all__ = [
+    "MeshcatScene",
+    "desired_path",
+    "desired_positions",
+    "end_effector_positions",
+    "frame_indices",
+    "has_cartesian_target",
+]
