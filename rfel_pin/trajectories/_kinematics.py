@@ -31,6 +31,9 @@ N_CANDIDATES = 48
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
+#: How the circle's refusals name the command line's joint-space trajectory.
+JOINT_OPTION = "on the command line: rfel-pin simulate/compare/sweep ARM --trajectory joint"
+
 
 def configuration(name: str, value: Any, robot: Robot) -> FloatArray:
     """Return ``value`` as a valid configuration of ``robot`` (shape, finiteness, unit norms)."""
@@ -204,8 +207,8 @@ class ArmKinematics:
                 f"robot: {robot.name!r} has nv = {robot.nv} and {len(chain)} joint ({names}) "
                 f"moving its end effector {robot.ee_frame!r}; a circle needs a plane of motion, "
                 "a task of 2 coordinates, so at least 2 joints moving the end effector. Track a "
-                "joint-space trajectory instead, e.g. JointTrajectory.sinusoid(robot, "
-                "amplitude=0.5, frequency=0.5) or JointTrajectory(robot, q_fn)"
+                "joint-space trajectory instead, e.g. JointTrajectory.sinusoid(robot) or "
+                f"JointTrajectory(robot, q_fn); {JOINT_OPTION}"
             )
         rng = np.random.default_rng(12345)
         blocks = [self.jacobian(robot.random_configuration(rng))[1] for _ in range(6)]
@@ -215,7 +218,8 @@ class ArmKinematics:
         if k < 2:
             raise UnreachableTrajectory(
                 f"robot: the end effector {robot.ee_frame!r} of {robot.name!r} moves "
-                f"along a line at most (position Jacobian of rank {k}); a circle needs a plane"
+                f"along a line at most (position Jacobian of rank {k}); a circle needs a plane. "
+                f"Track a joint-space trajectory (JointTrajectory.sinusoid(robot)); {JOINT_OPTION}"
             )
         # a plane swept over configurations is not enough: at each point of a circle the
         # position must move in 2 directions (e.g. not the last joint turning the frame
@@ -228,7 +232,8 @@ class ArmKinematics:
                 "of 6 random configurations): a circle needs a plane of motion at each point, "
                 "so at least 2 joints moving the end effector's position. Choose an "
                 "end-effector frame off the last joint's axis (load_robot(path, ee_frame=...)) "
-                "or track a joint-space trajectory (JointTrajectory)"
+                "or track a joint-space trajectory (JointTrajectory.sinusoid(robot)); "
+                f"{JOINT_OPTION}"
             )
         basis = u[:, :k]
         if k == 2:  # snap a planar arm's plane to world axes when it is one (twolink: x-z)

@@ -19,6 +19,14 @@ from .base import Trajectory, TrajectorySample, check_time, check_times
 #: Default finite-difference step [s] for a missing ``v_fn`` (and ``a_fn`` given ``v_fn``).
 FD_STEP = 1e-4
 
+#: Defaults of :meth:`JointTrajectory.sinusoid` (``rfel-pin ... --trajectory joint``): the
+#: frequency [Hz] (a 2 s period, the paper circle's), and the largest amplitude of a
+#: revolute or continuous joint [rad] and of a prismatic joint [m], each also kept within a
+#: tenth of the joint's range and half its velocity limit.
+SINUSOID_FREQUENCY = 0.5
+SINUSOID_AMPLITUDE = 0.2
+SINUSOID_AMPLITUDE_PRISMATIC = 0.05
+
 TimeFunction = Callable[[float], Any]
 
 
@@ -78,13 +86,24 @@ class JointTrajectory(Trajectory):
 
     @classmethod
     def sinusoid(
-        cls, robot: Robot, amplitude: Any, frequency: Any, q0: Any = None
+        cls,
+        robot: Robot,
+        amplitude: Any = None,
+        frequency: Any = SINUSOID_FREQUENCY,
+        q0: Any = None,
     ) -> JointTrajectory:
         """``q_d(t) = q0 (+) A sin(2 pi f t)`` per joint, with exact derivatives.
 
+        It starts at ``q0`` (``q_d(0) = q0``), so the motion is about the start pose.  With
+        the defaults it suits any arm, one joint or many (``rfel-pin simulate ARM
+        --trajectory joint``): every joint swings at 0.5 Hz by at most 0.2 rad (0.05 m for
+        a prismatic joint), a tenth of its range and half its velocity limit over
+        ``2 pi f``.
+
         Args:
             robot: the robot.
-            amplitude: ``A`` [rad or m], >= 0, a scalar or one per joint (``(nv,)``).
+            amplitude: ``A`` [rad or m], >= 0, a scalar or one per joint (``(nv,)``);
+                ``None``: the default above.
             frequency: ``f`` [Hz], > 0, a scalar or one per joint.
             q0: centre configuration; defaults to the middle of the joint limits (neutral for
                 continuous and unbounded joints).
@@ -96,8 +115,10 @@ class JointTrajectory(Trajectory):
                 would leave a joint's limits (the message names the joint).
         """
         nv = robot.nv
-        amp = _per_joint("amplitude", amplitude, nv)
         freq = _per_joint("frequency", frequency, nv)
+        if amplitude is None:
+            amplitude = _default_amplitude(robot, freq)
+        amp = _per_joint("amplitude", amplitude, nv)
         if (amp < 0).any():
             i = int(np.flatnonzero(amp < 0)[0])
             raise InvalidInput(f"amplitude must be >= 0; got {amp[i]} for joint {i}")
@@ -209,6 +230,26 @@ def _checked_output(name: str, fn: TimeFunction, size: int, robot: Robot | None)
         raise NonFiniteInput(f"{name}(0.0) must be finite; got {arr.tolist()}")
     if robot is not None:
         configuration(f"{name}(0.0)", arr, robot)
+
+
+def _default_amplitude(robot: Robot, frequency: FloatArray) -> FloatArray:
+    """The default amplitude of :meth:`JointTrajectory.sinusoid` per velocity index [rad or
+    m]: the cap of the joint's kind, at most a tenth of its range and half its velocity limit
+    over ``2 pi f`` (limits that are missing or not positive leave the cap)."""
+    model = robot.model
+    amp = np.full(robot.nv, SINUSOID_AMPLITUDE)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if "Prismatic" in joint.shortname():
+            amp[joint.idx_v : joint.idx_v + joint.nv] = SINUSOID_AMPLITUDE_PRISMATIC
+    limits = dof_limits(model)
+    span = limits.upper - limits.lower
+    amp[limits.v_index] = np.minimum(amp[limits.v_index], 0.1 * span)
+    vmax = np.asarray(robot.velocity_limit, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        reach = np.where(np.isfinite(vmax) & (vmax > 0), 0.5 * vmax, np.inf)
+        reach = reach / (2.0 * math.pi * np.abs(frequency))
+    return np.minimum(amp, reach)
 
 
 def _per_joint(name: str, value: Any, nv: int) -> FloatArray:
