@@ -25,7 +25,7 @@ from .exceptions import InvalidInput, UnknownName
 from .robot import Robot
 from .simulation import Scenario, SimulationResult, simulate
 from .simulation.scenario import is_paper_arm
-from .trajectories import CircleTrajectory
+from .trajectories import CircleTrajectory, JointTrajectory, Trajectory
 
 
 @dataclass(frozen=True)
@@ -66,9 +66,31 @@ def every_controller(**kwargs_of: Mapping[str, Any]) -> list[ControllerRun]:
     ]
 
 
-def default_trajectory(robot: Robot) -> CircleTrajectory:
-    """The paper's circle (36) for the paper's two-link arm, otherwise a default circle where
-    the arm is well conditioned (:class:`~rfel_pin.trajectories.CircleTrajectory`)."""
+#: The trajectories of :func:`default_trajectory` (``rfel-pin ... --trajectory``).
+TRAJECTORIES = ("circle", "joint")
+
+
+def default_trajectory(robot: Robot, kind: str = "circle") -> Trajectory:
+    """The trajectory an arm tracks when none is given (``rfel-pin``, sweeps, compare).
+
+    Args:
+        robot: the arm.
+        kind: ``"circle"``: the paper's circle (36) for the paper's two-link arm, otherwise a
+            default circle where the arm is well conditioned
+            (:class:`~rfel_pin.trajectories.CircleTrajectory`; an arm whose end effector
+            cannot follow a circle, e.g. one joint, raises
+            :class:`~rfel_pin.exceptions.UnreachableTrajectory`).  ``"joint"``: every joint
+            swings about the middle of its limits, where the run starts
+            (:meth:`JointTrajectory.sinusoid <rfel_pin.trajectories.JointTrajectory.sinusoid>`
+            with its defaults: 0.5 Hz, at most 0.2 rad), for any arm.
+
+    Raises:
+        UnknownName: ``kind`` is not one of :data:`TRAJECTORIES`.
+    """
+    if kind == "joint":
+        return JointTrajectory.sinusoid(robot)
+    if kind != "circle":
+        raise UnknownName("trajectory", kind, TRAJECTORIES)
     return CircleTrajectory.paper(robot) if is_paper_arm(robot) else CircleTrajectory(robot)
 
 
@@ -221,6 +243,7 @@ def _no_progress(fraction: float) -> None:
 
 
 __all__ = [
+    "TRAJECTORIES",
     "ControllerRun",
     "default_trajectory",
     "every_controller",

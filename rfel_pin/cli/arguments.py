@@ -137,10 +137,19 @@ def names(choices: tuple[str, ...]) -> Any:
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
     """The options of ``simulate``, ``compare`` and ``sweep``: robot, timing, plant."""
     from ..bases import BASIS_NAMES
+    from ..comparison import TRAJECTORIES
     from ..simulation.plant import ENGINES
     from ..simulation.sensing import PRESETS
 
     p.add_argument("robot", help="a name of 'rfel-pin robots' or the path of a URDF file")
+    p.add_argument(
+        "--trajectory",
+        choices=TRAJECTORIES,
+        default="circle",
+        help="what the arm tracks: circle (the paper's for twolink, else a circle where the "
+        "arm is well conditioned) or joint (every joint swings about the middle of its "
+        "limits at 0.5 Hz by at most 0.2 rad: any arm, one joint too; default: circle)",
+    )
     p.add_argument(
         "--duration",
         type=positive,

@@ -22,10 +22,12 @@ from .common import (
     scenario_from_args,
 )
 from .parser import Help, wrap
+from .simulate import NO_CARTESIAN
 
 _EPILOG = """examples:
   rfel-pin compare twolink --out out/compare
   rfel-pin compare panda --duration 4 --param-error 0.2 --out out/panda
+  rfel-pin compare pendulum.urdf --trajectory joint --out out/pendulum
 """
 
 HEADERS = [
@@ -81,20 +83,25 @@ def compare_row(name: str, result: SimulationResult) -> list[Any]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``rfel-pin compare ROBOT``."""
-    from ..comparison import every_controller, run_controllers
+    from ..comparison import default_trajectory, every_controller, run_controllers
     from ..controllers import CONTROLLERS
 
     check_output_dir(args.out, "--out")
     robot = load_robot_quietly(args.robot)
     scenario = scenario_from_args(args, robot)
+    trajectory = default_trajectory(robot, args.trajectory)
     basis = {} if args.basis is None else {"basis": args.basis}
     runs = every_controller(**{n: basis for n in CONTROLLERS if accepts_basis(n)})
     print(f"robot       {robot.name} (nq = {robot.nq}, nv = {robot.nv})")
     print(describe_scenario(scenario, args.seed) + "\n")
     with progress_bar(args, f"compare on {robot.name}") as bar:
-        results = run_controllers(robot, scenario, runs, seed=args.seed, progress=bar)
+        results = run_controllers(
+            robot, scenario, runs, trajectory=trajectory, seed=args.seed, progress=bar
+        )
     rows = [compare_row(n, r) for n, r in results.items()]
     print(tables.text(HEADERS, rows))
+    if args.trajectory == "joint":
+        print(NO_CARTESIAN)
     args.out.mkdir(parents=True, exist_ok=True)
     written = [
         atomic_write(args.out / "compare.md", tables.markdown(HEADERS, rows) + "\n"),

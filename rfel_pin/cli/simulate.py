@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -38,9 +39,12 @@ _EPILOG = """examples:
   rfel-pin simulate panda --controller pd --duration 4 --save run.npz
   rfel-pin simulate twolink --controller fel --basis table1-no-phi8 --gain eta=0.5
   rfel-pin simulate robots/threelink.urdf --gain K_D=5,3,1 --html replay.html --plot figs/
+  rfel-pin simulate pendulum.urdf --trajectory joint --html replay.html
 
 The trajectory is the paper's circle, eq. (36), for twolink and otherwise a default circle
-where the arm is well conditioned (see CircleTrajectory).  twolink runs the paper's plant
+where the arm is well conditioned (see CircleTrajectory); --trajectory joint swings every
+joint about the middle of its limits instead (JointTrajectory.sinusoid), for any arm,
+one joint too; its errors are joint errors (no Cartesian target).  twolink runs the paper's plant
 (F_v = 2 N m s/rad, F_c = 1.5 N m, d(t) = [2 sin 3t, cos 5t] N m); other arms get the friction
 of robustness_scenario(), scaled to each joint, without its parameter errors, and with
 --disturbance sinusoids of 2 % of their effort limits.
@@ -55,8 +59,8 @@ def register(sub: Any) -> None:
         epilog=_EPILOG,
         formatter_class=Help,
         description=wrap(
-            "Simulate a controller tracking a circle and print the "
-            "tracking errors and torque smoothness."
+            "Simulate a controller tracking a circle (or a joint-space sinusoid) and print "
+            "the tracking errors and torque smoothness."
         ),
     )
     add_scenario_options(p)
@@ -109,7 +113,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     robot = load_robot_quietly(args.robot)
     scenario = scenario_from_args(args, robot)
     ctrl = build_controller(args.controller, robot, scenario.dt, args.basis, args.gain)
-    trajectory = default_trajectory(robot)
+    trajectory = default_trajectory(robot, args.trajectory)
     observers = []
     if args.viz:
         from ..viz import LiveViewer
@@ -153,6 +157,10 @@ def _describe(robot: Robot, ctrl: Any, scenario: Scenario, seed: int) -> str:
     )
 
 
+#: The note under the metrics of a run without a Cartesian target.
+NO_CARTESIAN = "no Cartesian errors: the trajectory is joint-space (no Cartesian target)"
+
+
 def format_metrics(result: SimulationResult) -> str:
     """The metrics of a run: whole run and last period, errors in mm / mrad."""
     if result.n_samples < 2:
@@ -166,7 +174,8 @@ def format_metrics(result: SimulationResult) -> str:
         ["torque total variation [N m]", m["torque_tv"], m["torque_tv_last"]],
     ]
     table = tables.text(["", "whole run", f"last period ({last:g} s)"], rows)
-    return f"{table}\nmax |tau| {m['max_tau']:.4g} N m"
+    note = "" if math.isfinite(m["rms_cart"]) else f"\n{NO_CARTESIAN}"
+    return f"{table}\nmax |tau| {m['max_tau']:.4g} N m{note}"
 
 
 def _interactive() -> bool:

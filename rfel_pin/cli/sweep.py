@@ -106,10 +106,10 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--metric",
         type=names(METRICS),
-        default=["rms_cart_last"],
+        default=None,
         metavar="NAME[,NAME...]",
         help=f"the summarised metric(s), one column each: {', '.join(METRICS)} (the first is "
-        f"plotted; default: rms_cart_last)",
+        f"plotted; default: rms_cart_last, with --trajectory joint rms_joint_last)",
     )
     p.add_argument(
         "--out",
@@ -151,6 +151,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             scenario=scenario,
             seed=args.seed,
             controller_kwargs=kwargs,
+            trajectory=args.trajectory,
             backend=args.backend,
             n_jobs=args.jobs,
             scheduler=args.scheduler,
@@ -162,6 +163,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         f"{result.n_diverged} diverged, {m['wall_s']:.1f} s on {m['n_jobs']} "
         f"worker(s) ({m['backend']})\n"
     )
+    if args.metric is None:
+        args.metric = ["rms_joint_last" if args.trajectory == "joint" else "rms_cart_last"]
     table = result.summary(args.metric)
     print(table)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -52,6 +52,7 @@ def sweep(
     duration: float | None = None,
     seed: int = 0,
     controller_kwargs: Mapping[str, Any] | None = None,
+    trajectory: str = "circle",
     backend: str = "joblib",
     n_jobs: int | None = None,
     scheduler: Any = None,
@@ -77,6 +78,9 @@ def sweep(
         duration: simulated time of each trial [s] (default: the scenario's).
         seed: base seed (see :mod:`rfel_pin.sweep.trials`).
         controller_kwargs: controller arguments common to every trial.
+        trajectory: what the arm tracks: ``"circle"`` (its default circle) or ``"joint"``
+            (a sinusoid of every joint, for any arm), as
+            :func:`~rfel_pin.comparison.default_trajectory` builds them.
         backend: ``"serial"``, ``"joblib"`` or ``"dask"``.
         n_jobs: worker processes of ``joblib`` and of a local Dask cluster (default: the
             number of cores).
@@ -111,6 +115,7 @@ def sweep(
         duration=duration,
         seed=seed,
         controller_kwargs=controller_kwargs,
+        trajectory=trajectory,
     )
     jobs = n_jobs or os.cpu_count() or 1
     compared = (grid or {}).get("controller")
@@ -127,6 +132,7 @@ def sweep(
         "n_jobs": 1 if backend == "serial" else jobs,
         "wall_s": wall,
         "simulated_s": sum(t.duration for t in todo),
+        "trajectory": trajectory,
     }
     return SweepResult(sorted(rows, key=lambda r: r["index"]), meta)
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as check
-from ..comparison import default_trajectory, run_controller
+from ..comparison import TRAJECTORIES, default_trajectory, run_controller
 from ..exceptions import InvalidInput, RfelError, UnknownName
 from ..robot import Robot
 from ..simulation import Scenario
@@ -103,6 +103,8 @@ class Trial:
         q_offset: offset of ``q(0)`` from ``q_d(0)`` in the tangent space (``nv`` values).
         params: the grid point's values, by name (table columns).
         draws: the Monte-Carlo values, by name (table columns).
+        trajectory: what the arm tracks, a kind of
+            :func:`~rfel_pin.comparison.default_trajectory` (``"circle"`` or ``"joint"``).
     """
 
     index: int
@@ -117,11 +119,12 @@ class Trial:
     q_offset: tuple[float, ...] = ()
     params: Mapping[str, Any] = field(default_factory=dict)
     draws: Mapping[str, float] = field(default_factory=dict)
+    trajectory: str = "circle"
 
 
 # ---------------------------------------------------------------------- the worker
 _ROBOTS: dict[str, Robot] = {}
-_TRAJECTORIES: dict[str, Any] = {}
+_TRAJECTORIES: dict[tuple[str, str], Any] = {}
 
 
 def _robot(spec: str) -> Robot:
@@ -133,11 +136,12 @@ def _robot(spec: str) -> Robot:
     return _ROBOTS[spec]
 
 
-def _trajectory(spec: str, robot: Robot) -> Any:
-    """The arm's default trajectory (:func:`~rfel_pin.comparison.default_trajectory`), cached."""
-    if spec not in _TRAJECTORIES:
-        _TRAJECTORIES[spec] = default_trajectory(robot)
-    return _TRAJECTORIES[spec]
+def _trajectory(spec: str, robot: Robot, kind: str) -> Any:
+    """The arm's default trajectory of ``kind`` (:func:`~rfel_pin.comparison.default_trajectory`),
+    once per process."""
+    if (spec, kind) not in _TRAJECTORIES:
+        _TRAJECTORIES[spec, kind] = default_trajectory(robot, kind)
+    return _TRAJECTORIES[spec, kind]
 
 
 class EstimateMaxima:
@@ -187,7 +191,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     metrics = dict.fromkeys(METRICS, math.nan)
     try:
         robot = _robot(trial.robot)
-        traj = _trajectory(trial.robot, robot)
+        traj = _trajectory(trial.robot, robot, trial.trajectory)
         ctrl = make_controller(
             trial.controller, robot, dt=trial.scenario.dt, **dict(trial.controller_kwargs)
         )
@@ -242,6 +246,7 @@ def build_trials(
     duration: float | None = None,
     seed: int = 0,
     controller_kwargs: Mapping[str, Any] | None = None,
+    trajectory: str = "circle",
 ) -> list[Trial]:
     """The trials of :func:`~rfel_pin.sweep.sweep` (same arguments), grid points in order,
     trials within; the scenario defaults to
@@ -253,11 +258,15 @@ def build_trials(
     ``controller``; any other key is a controller argument (``gamma``, ``K_D``, ...).  A
     ``sensing`` value of the grid whose preset states a control period (``"ur"``: 2 ms)
     runs at that period unless the grid sets ``dt`` too, as the presets' delays count
-    periods of it.
+    periods of it.  The trajectory is built here once, so an unknown kind or a circle the
+    arm cannot follow fails before any trial runs.
     """
     controller = _controller_name(controller)
     spec = os.fspath(robot)
     loaded = _robot(spec)
+    if trajectory not in TRAJECTORIES:
+        raise UnknownName("trajectory", trajectory, TRAJECTORIES)
+    _trajectory(spec, loaded, trajectory)
     base = default_scenario(loaded) if scenario is None else scenario
     if not isinstance(base, Scenario):
         raise InvalidInput(f"scenario must be a Scenario or None; got {base!r}")
@@ -298,6 +307,7 @@ def build_trials(
                     q_offset=offset,
                     params=params,
                     draws=draws,
+                    trajectory=trajectory,
                 )
             )
     return out
