@@ -463,19 +463,15 @@ def test_copied_robot_regressors_follow_new_inputs(
 # ---------------------------------------------------------------------------- a one-joint arm
 def _tip_pendulum(tmp_path: object) -> Robot:
     """A 1-DOF pendulum about world ``y`` whose end effector ``tip`` hangs 0.4 m below the
-    axis (written here; the frame is off the axis so the position Jacobian is non-zero)."""
+    axis (urdf_models.tip_pendulum; the frame is off the axis so the position Jacobian is
+    non-zero)."""
     from pathlib import Path
 
     import urdf_models as um
 
     from rfel_pin import load_robot
 
-    tip = (
-        '  <joint name="tip_weld" type="fixed"><parent link="swing_link"/>'
-        '<child link="tip"/><origin xyz="0 0 -0.4"/></joint>\n  <link name="tip"/>'
-    )
-    body = um.Body("swing", axis=(0.0, 1.0, 0.0), com=(0.0, 0.0, -0.4))
-    path = um.write(Path(str(tmp_path)) / "tip_pendulum.urdf", um.arm("tip", [body], tip))
+    path = um.write(Path(str(tmp_path)) / "tip_pendulum.urdf", um.tip_pendulum())
     return load_robot(path, ee_frame="tip")
 
 

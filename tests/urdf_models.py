@@ -157,6 +157,18 @@ def pendulum() -> str:
     )
 
 
+def tip_pendulum() -> str:
+    """A single revolute joint about world ``y`` at ``(0, 0, 0.1)`` with a 1 kg mass and a
+    fixed ``tip`` frame 0.4 m below the axis, so the end effector moves:
+    ``tip(q) = (-0.4 sin q, 0, 0.1 - 0.4 cos q)`` [m]."""
+    tip = (
+        '  <joint name="tip_weld" type="fixed"><parent link="swing_link"/>'
+        '<child link="tip"/><origin xyz="0 0 -0.4"/></joint>\n  <link name="tip"/>'
+    )
+    body = Body("swing", axis=(0.0, 1.0, 0.0), com=(0.0, 0.0, -0.4))
+    return arm("tip", [body], tip)
+
+
 def mimic_gripper() -> str:
     """A 6-DOF arm with a palm and a two-finger gripper whose second finger mimics the first."""
     text = six_dof((4.0, 3.0, 2.0, 1.0, 0.6, 0.4), (0.3, 0.4, 0.35, 0.1, 0.1, 0.08), "gripper")
