@@ -211,7 +211,7 @@ def test_live_view_and_replay_of_a_joint_run_draw_the_path_under_q_d(pendulum) -
     draws the end effector's path under q_d over one period, closed, and a marker on it;
     replay does the same from the result."""
     from rfel_pin import RobustFEL, Scenario, simulate
-    from rfel_pin.viz import LiveViewer, desired_path, replay
+    from rfel_pin.viz import LiveViewer, desired_path, frame_indices, replay
     from rfel_pin.viz._meshcat import meshcat
 
     window = FakeWindow()
@@ -237,8 +237,13 @@ def test_live_view_and_replay_of_a_joint_run_draw_the_path_under_q_d(pendulum) -
     shown = line_points(window.of("set_object", "/meshcat/task/desired")[-1])
     rows = np.linspace(0, result.n_samples - 1, 400).round().astype(int)  # 1 s < one period
     np.testing.assert_allclose(shown, tip(q_desired(result.t[rows])), atol=1e-6)
-    final = np.array(window.of("set_transform", "/meshcat/task/marker")[-1]["matrix"])[12:15]
-    np.testing.assert_allclose(final, tip(result.q_d[-1, 0])[0], atol=1e-9)
+    markers = [
+        np.array(m["matrix"])[12:15] for m in window.of("set_transform", "/meshcat/task/marker")
+    ]
+    frames = frame_indices(result.t, 30)
+    assert len(markers) == len(frames) + 1  # one per frame, then the last sample
+    np.testing.assert_allclose(markers[:-1], tip(q_desired(result.t[frames])), atol=1e-9)
+    np.testing.assert_allclose(markers[-1], tip(result.q_d[-1, 0])[0], atol=1e-9)
 
 
 def test_comparison_figure_of_joint_runs_plots_the_joint_error(pendulum) -> None:
