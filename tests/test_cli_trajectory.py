@@ -63,10 +63,10 @@ def test_default_joint_sinusoid_swings_about_the_start_within_the_limits(tmp_pat
         um.Body("wide"),  # range 5.6 rad: the cap, 0.2 rad
         um.Body("narrow", axis=(0.0, 1.0, 0.0), lower=-0.5, upper=0.5),  # 0.1 rad
         um.Body("slow", axis=(1.0, 0.0, 0.0), velocity=0.2),  # 0.5 * 0.2 / pi rad
-        um.Body("slide", type="prismatic", axis=(1.0, 0.0, 0.0), lower=0.0, upper=0.2),
+        um.Body("slide", type="prismatic", axis=(1.0, 0.0, 0.0), lower=0.0, upper=1.0),
     ]
     robot = load_robot(um.write(tmp_path / "four.urdf", um.arm("four", bodies)))
-    expected = np.array([0.2, 0.1, 0.5 * 0.2 / math.pi, 0.02])  # slide: a tenth of 0.2 m
+    expected = np.array([0.2, 0.1, 0.5 * 0.2 / math.pi, 0.05])  # slide: 0.05 m < 0.1 m
     traj = JointTrajectory.sinusoid(robot)
     assert traj.period == pytest.approx(2.0)
     ts = np.linspace(0.0, 2.0, 41)

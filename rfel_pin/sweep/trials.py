@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as check
-from ..comparison import TRAJECTORIES, default_trajectory, run_controller
+from ..comparison import default_trajectory, run_controller
 from ..exceptions import InvalidInput, RfelError, UnknownName
 from ..robot import Robot
 from ..simulation import Scenario
@@ -264,9 +264,7 @@ def build_trials(
     controller = _controller_name(controller)
     spec = os.fspath(robot)
     loaded = _robot(spec)
-    if trajectory not in TRAJECTORIES:
-        raise UnknownName("trajectory", trajectory, TRAJECTORIES)
-    _trajectory(spec, loaded, trajectory)
+    _trajectory(spec, loaded, trajectory)  # UnknownName, UnreachableTrajectory: here, once
     base = default_scenario(loaded) if scenario is None else scenario
     if not isinstance(base, Scenario):
         raise InvalidInput(f"scenario must be a Scenario or None; got {base!r}")
