@@ -35,6 +35,13 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 JOINT_OPTION = "on the command line: rfel-pin simulate/compare/sweep ARM --trajectory joint"
 
 
+def is_prismatic(joint: Any) -> bool:
+    """Whether a Pinocchio joint model is prismatic: ``JointModelPX`` / ``PY`` / ``PZ`` along
+    an axis of its frame, ``JointModelPrismaticUnaligned`` along any other."""
+    name = str(joint.shortname())
+    return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
+
+
 def configuration(name: str, value: Any, robot: Robot) -> FloatArray:
     """Return ``value`` as a valid configuration of ``robot`` (shape, finiteness, unit norms)."""
     q = check.vector(name, value, robot.nq)

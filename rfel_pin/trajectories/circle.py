@@ -42,7 +42,7 @@ from .._validation import FloatArray
 from ..exceptions import UnreachableTrajectory
 from ..robot import Robot
 from ._fourier import FourierSeries
-from ._kinematics import ArmKinematics, configuration
+from ._kinematics import ArmKinematics, configuration, is_prismatic
 from .base import Trajectory, TrajectorySample, check_time, check_times
 from .plane import center_of, normal_of, plane_axes
 
@@ -480,4 +480,4 @@ class CircleTrajectory(Trajectory):
 
 def _rate_unit(robot: Robot, dof: int) -> str:
     joint = next(j for j in robot.model.joints[1:] if j.idx_v == dof)
-    return "m/s" if "Prismatic" in joint.shortname() else "rad/s"
+    return "m/s" if is_prismatic(joint) else "rad/s"

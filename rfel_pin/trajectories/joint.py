@@ -13,7 +13,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..exceptions import InvalidInput, NonFiniteInput, ShapeError
 from ..robot import Robot
-from ._kinematics import configuration, dof_limits, middle_configuration
+from ._kinematics import configuration, dof_limits, is_prismatic, middle_configuration
 from .base import Trajectory, TrajectorySample, check_time, check_times
 
 #: Default finite-difference step [s] for a missing ``v_fn`` (and ``a_fn`` given ``v_fn``).
@@ -240,7 +240,7 @@ def _default_amplitude(robot: Robot, frequency: FloatArray) -> FloatArray:
     amp = np.full(robot.nv, SINUSOID_AMPLITUDE)
     for j in range(1, model.njoints):
         joint = model.joints[j]
-        if "Prismatic" in joint.shortname():
+        if is_prismatic(joint):
             amp[joint.idx_v : joint.idx_v + joint.nv] = SINUSOID_AMPLITUDE_PRISMATIC
     limits = dof_limits(model)
     span = limits.upper - limits.lower
