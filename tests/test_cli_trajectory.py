@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -265,3 +266,27 @@ def test_comparison_figure_of_joint_runs_plots_the_joint_error(pendulum) -> None
     assert fig.axes[1].patches[0].get_height() == pytest.approx(
         1e3 * result.metrics()["rms_joint_last"]
     )
+
+
+# ---------------------------------------------------------------------- the README's commands
+def test_every_rfel_pin_command_of_the_readme_parses() -> None:
+    """Each `rfel-pin ...` line of README.md's shell blocks (the command-line section, the
+    sweep examples) is accepted by the real parser: options documented there exist, and
+    --trajectory joint among them."""
+    import shlex
+
+    from rfel_pin.cli.commands import build_parser
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    lines, fence = [], ""  # the lines of the sh and plain code blocks
+    for line in readme.splitlines():
+        if line.startswith("```"):
+            fence = "" if fence else line[3:] or "plain"
+        elif fence in ("sh", "plain"):
+            lines.append(line.split(" #")[0].strip())
+    commands = [ln.split("rfel-pin", 1)[1] for ln in lines if re.match(r"(\S*/)?rfel-pin ", ln)]
+    assert len(commands) >= 10 and any("--trajectory joint" in c for c in commands)
+    parser = build_parser()
+    for command in commands:
+        args = parser.parse_args(shlex.split(command))
+        assert callable(args.func), command
