@@ -491,9 +491,9 @@ def test_saved_files_get_the_usual_permissions(
 def test_panda_under_the_paper_disturbance_keeps_its_bound_estimate() -> None:
     """The Panda from rest on its circle, with the paper's disturbance on every joint (2 and
     1 N m sinusoids, no friction), 4 s of RobustFEL's defaults: no burst of the bound estimate
-    (rho_hat stays below 1e3 N m; 20.7 measured) and the last period within 2 mm (1.24 mm).
-    The hybrid model (docs/math.md §9.17) bursts here: rho_hat 1.5e5 and Phi 1e8 at 0.46 s,
-    2.55 mm; that is why it is not the default."""
+    (rho_hat stays below 1e3 N m; 20 measured) and the last period within 2 mm (1.25 mm).
+    The hybrid model's damping through the learned inertia (docs/math.md §9.17) burst here:
+    rho_hat 1.5e5 and Phi 1e8 at 0.46 s, 2.55 mm; through the URDF's it does not."""
     robot = load_robot("panda")
     scenario = paper_scenario(friction=False)
     result = simulate(

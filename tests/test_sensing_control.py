@@ -61,11 +61,6 @@ def test_the_docs_row_of_the_500_hz_arm_is_a_fresh_run() -> None:
     assert rfel.tv <= 2 * runs["pd"].tv
 
 
-#: The one cell of the grid that misses a target (docs/sensing.md section 5): the Panda under
-#: the ``ur`` preset, whose torque varies 1.29 times the bound of twice PD's.
-KNOWN_MISS = ("panda", "ur")
-
-
 def _grid() -> dict[tuple[str, str, str], dict]:
     import json
 
@@ -76,8 +71,7 @@ def _grid() -> dict[tuple[str, str, str], dict]:
 def test_the_committed_grid_meets_the_issue_targets() -> None:
     """Every arm and preset of the grid behind docs/sensing.md's table
     (benchmarks/results/sensing/grid.json, ``sensing_study.py --write --json``): RobustFEL did
-    not diverge, its RMS is at most computed torque's / 3 and its TV at most twice PD's (the
-    TV of :data:`KNOWN_MISS` excepted: the next test)."""
+    not diverge, its RMS is at most computed torque's / 3 and its TV at most twice PD's."""
     cell = _grid()
     cases = {(arm, preset) for arm, preset, _ in cell}
     assert len(cases) == len(study.ARMS) * len(study.STUDY_PRESETS)
@@ -85,20 +79,19 @@ def test_the_committed_grid_meets_the_issue_targets() -> None:
         rfel = cell[(arm, preset, "robust_fel")]
         assert rfel["diverged_at"] is None, (arm, preset)
         assert rfel["rms"] <= cell[(arm, preset, "computed_torque")]["rms"] / 3, (arm, preset)
-        if (arm, preset) != KNOWN_MISS:
-            assert rfel["tv"] <= 2 * cell[(arm, preset, "pd")]["tv"], (arm, preset)
+        assert rfel["tv"] <= 2 * cell[(arm, preset, "pd")]["tv"], (arm, preset)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known miss (docs/sensing.md section 5): the Panda under the ur preset, torque "
-    "variation 0.93 N m per step against twice PD's 0.72; the hybrid model met it (0.707 "
-    "against 0.711) but bursts under the paper's disturbance (docs/math.md 9.17)",
-)
 def test_the_panda_under_the_ur_preset_meets_the_smoothness_target() -> None:
-    cell = _grid()
-    arm, preset = KNOWN_MISS
-    assert cell[(arm, preset, "robust_fel")]["tv"] <= 2 * cell[(arm, preset, "pd")]["tv"]
+    """The grid's tightest cell, run fresh (30 s, seed 0): the Panda under the ``ur`` preset,
+    RobustFEL's torque varies at most twice PD's per step (0.706 against 0.711 measured; 0.934
+    with the model on the desired trajectory alone, the default before docs/math.md §9.17),
+    and its RMS is at most computed torque's / 3."""
+    runs = {c: study.user_loop("panda", "ur", c, 30.0) for c in ("pd", "computed_torque")}
+    rfel = study.user_loop("panda", "ur", "robust_fel", 30.0)
+    assert rfel.diverged_at is None
+    assert rfel.tv <= 2 * runs["pd"].tv
+    assert rfel.rms <= runs["computed_torque"].rms / 3
 
 
 def test_bound_estimate_does_not_drift_with_noise() -> None:

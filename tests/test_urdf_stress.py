@@ -92,23 +92,21 @@ def test_twelve_joint_chain_tracks_nominal(tmp_path: Path) -> None:
     assert result.rho_hat.max() < 1e3
 
 
-def test_twelve_joint_chain_tracks_nominal_with_the_hybrid_model(tmp_path: Path) -> None:
-    """The same chain with the hybrid model (``regressor="hybrid"``, docs/math.md §9.17): the
-    same claims (0.165 mm and rho_hat <= 2e2 measured).  With the default model on the
-    desired trajectory alone the last period is 2.66 mm: the chain's start transient is damped
-    mostly by ``M Lambda edot``, which that model drops (the next test).  The hybrid model is
-    not the default because the Panda bursts with it under the paper's disturbance
-    (tests/test_reliability.py)."""
-    result = _chain12_run(tmp_path, regressor="hybrid")
+def test_twelve_joint_chain_tracks_nominal_under_the_defaults(tmp_path: Path) -> None:
+    """The same chain under RobustFEL's defaults (the hybrid model, docs/math.md §9.17): the
+    same claims (0.165 mm and rho_hat <= 2e2 measured)."""
+    result = _chain12_run(tmp_path)
     assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] < 0.5e-3
     assert result.rho_hat.max() < 1e3
 
 
 def test_twelve_joint_chain_misses_with_the_desired_model_alone(tmp_path: Path) -> None:
-    """A known miss of the defaults (docs/urdf.md): the model on the desired trajectory alone
-    (the default) misses the same claims on the same chain."""
-    result = _chain12_run(tmp_path)
+    """Why the default is the hybrid model: the model on the desired trajectory alone
+    (``regressor="desired"``) misses the same claims on the same chain (2.66 mm measured):
+    the chain's start transient is damped mostly by ``M Lambda edot``, which that model
+    drops."""
+    result = _chain12_run(tmp_path, regressor="desired")
     assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] > 1e-3 or result.rho_hat.max() > 1e3
 
