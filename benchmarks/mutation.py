@@ -333,7 +333,24 @@ MUTANTS: tuple[Mutant, ...] = (
         "if False:",
         (
             "tests/test_controllers.py::"
-            "test_hybrid_model_adds_the_velocity_error_outside_the_noise_band",
+            "test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",
+        ),
+    ),
+    M(
+        "hybrid damping with the inertia's sign flipped (a negative damping)",
+        ROBUST,
+        (r"M0 = self\.robot\.mass_matrix\(q_d\)",),
+        "M0 = -self.robot.mass_matrix(q_d)",
+        ("tests/test_compiled.py",),
+    ),
+    M(
+        "compiled step: the hybrid damping left out of tau_pd",
+        ROBUST,
+        (r"torques\[0\] \+= tau_h",),
+        "pass",
+        (
+            "tests/test_controllers.py::"
+            "test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",
         ),
     ),
     M(

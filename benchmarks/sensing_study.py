@@ -61,7 +61,7 @@ ABLATION = (
     "robust_fel_before",
     "robust_fel_desired_only",
     "robust_fel_noise_only",
-    "robust_fel_hybrid",
+    "robust_fel_desired",
     "robust_fel",
 )
 
@@ -79,8 +79,9 @@ CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     # each half of the fix alone (the ablation of docs/sensing.md)
     "robust_fel_desired_only": (RobustFEL, {"regressor": "desired", "noise_width": 0.0}),
     "robust_fel_noise_only": (RobustFEL, {"regressor": "measured"}),
-    # the defaults with the hybrid model, an option (docs/math.md §9.17)
-    "robust_fel_hybrid": (RobustFEL, {"regressor": "hybrid"}),
+    # the defaults with the model on the desired trajectory alone, without the hybrid
+    # model's damping (docs/math.md §9.17)
+    "robust_fel_desired": (RobustFEL, {"regressor": "desired"}),
     # the defaults without the weights' leak inside the noise band (docs/math.md §9.19)
     "robust_fel_no_leak": (RobustFEL, {"sigma_noise": 0.0}),
     # the defaults with a weight leak (sigma_theta, docs/sensing.md section 7)

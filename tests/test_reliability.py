@@ -501,3 +501,48 @@ def test_panda_under_the_paper_disturbance_keeps_its_bound_estimate() -> None:
     )
     assert result.rho_hat.max() < 1e3
     assert result.metrics()["rms_cart_last"] < 2e-3
+
+
+def test_the_learned_inertia_of_the_panda_run_is_not_a_damping() -> None:
+    """The cause of the burst above (docs/math.md §9.17): in the same run, the weights'
+    inertia ``M_hat(q_d)`` (its columns ``Y(q_d, 0, 0, e_i) theta_hat - Y(q_d, 0, 0, 0)
+    theta_hat``, numpy's eigenvalues here) becomes indefinite, and ``K_D + k M_hat Lambda``
+    gives the velocity error's sampled loop a growing mode (``min Re eig(dt M^-1 (K_D + k
+    M_hat Lambda)) < 0``: -0.37 measured at 0.86 s); through the URDF's ``M0`` the same loop
+    decays at every sample (>= 0.014)."""
+    robot = load_robot("panda")
+    rows: list[tuple[float, float, float]] = []
+
+    class Logged(RobustFEL):
+        def _compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
+            tau = super()._compute(t, q, v, q_d, v_d, a_d)
+            if self.steps % 20 == 0:
+                z = np.zeros(robot.nv)
+                bias = self.basis.slotine_li(q_d, z, z, z) @ self.theta_hat
+                m_hat = np.column_stack(
+                    [self.basis.slotine_li(q_d, z, z, u) @ self.theta_hat - bias for u in np.eye(7)]
+                )
+                ed = self.e_dot
+                norm = math.sqrt(ed @ self.P @ ed)
+                k = max(0.0, 1.0 - self.noise_width * self.noise / norm) if norm > 0 else 0.0
+                m = robot.mass_matrix(q)
+                m0 = robot.mass_matrix(q_d)
+
+                def rate(damping: np.ndarray) -> float:
+                    return float(np.linalg.eigvals(DT * np.linalg.solve(m, damping)).real.min())
+
+                rows.append(
+                    (
+                        float(np.linalg.eigvalsh(0.5 * (m_hat + m_hat.T)).min()),
+                        rate(self.K_D + k * m_hat @ self.Lambda),
+                        rate(self.K_D + k * m0 @ self.Lambda),
+                    )
+                )
+            return tau
+
+    scenario = paper_scenario(friction=False)
+    simulate(robot, Logged(robot, dt=DT), CircleTrajectory(robot), 1.0, scenario=scenario)
+    min_eig, rate_learned, rate_urdf = (np.array(c) for c in zip(*rows, strict=True))
+    assert min_eig.min() < -0.05
+    assert rate_learned.min() < -0.1
+    assert rate_urdf.min() > 0.0

@@ -207,11 +207,11 @@ class Controller(ABC):
         integrate it as model error: the weights and the bound estimate grow, the robust term
         grows with them and the command saturates harder (wind-up).  On the two-link arm
         started 0.5 rad off with 35 N m limits (``benchmarks/saturation.py``, the table in
-        docs/robustness.md section 3), learning through ends with ``||theta_hat|| = 53.8``
-        and a last-period error of 3.43 mm (before RobustFEL's defaults of issue 14, at
+        docs/robustness.md section 3), learning through ends with ``||theta_hat|| = 48.5``
+        and a last-period error of 2.99 mm (before RobustFEL's defaults of issues 13-14, at
         commit ``aea44a4``, it stayed saturated for the whole 6 s at 0.13 m);
-        freezing with the relaxation below leaves saturation after 0.86 s, keeps
-        ``||theta_hat|| <= 2.96`` (``theta0``: 2.83) and tracks to 0.29 mm.
+        freezing with the relaxation below leaves saturation after 0.60 s, keeps
+        ``||theta_hat|| <= 2.99`` (``theta0``: 2.83) and tracks to 0.27 mm.
 
         **Why relax rather than only freeze.**  A fast transient can teach the weights a
         wrong, non-physical model (an inertia estimate that is not positive definite) in a

@@ -56,7 +56,8 @@ REGRESSORS = ("desired", "hybrid", "measured")
 
 
 class RobustFEL(SlotineLiController):
-    """Robust FEL (Theorem 1): ``tau = K_D s + Y theta_hat + tau_r``.
+    """Robust FEL (Theorem 1): ``tau = K_D s + Y theta_hat + tau_r`` (by default plus the
+    damping ``k M0(q_d) Lambda edot``: *Real sensors* below).
 
     Learning law (20): ``theta_hat_dot = Gamma Y^T s``, with ``Y = Y_SL(q_d, v_d, v_d, a_d)``
     by default (see *Real sensors* below; ``regressor="measured"``: ``Y_SL(q, v, v_r, a_r)``).
@@ -102,9 +103,9 @@ class RobustFEL(SlotineLiController):
     regressor on the measured ``v`` passes the noise into the torque (through ``M Lambda dv``,
     Coriolis and friction), the bound law (21) integrates the noise in ``||s||_P`` (never
     negative, so its mean is not zero) and ``rho_hat`` drifts up, and the layer, held at its
-    sampled-loop floor, applies the largest gain the loop holds to the noise.  Two defaults:
+    sampled-loop floor, applies the largest gain the loop holds to the noise.  The defaults:
 
-    * ``regressor="desired"``: the model is evaluated on the desired trajectory, ``Y_d =
+    * the model is evaluated on the desired trajectory, ``Y_d =
       Y_SL(q_d, v_d, v_d, a_d)``, as classic FEL feeds its inverse model and as the desired
       compensation adaptation law (Sadegh and Horowitz, 1990) does; no noise enters ``Y``.
       The difference ``(Y_SL(q, v, v_r, a_r) - Y_d) theta`` is, on a bounded set, at most
@@ -122,14 +123,14 @@ class RobustFEL(SlotineLiController):
       bounds the error ultimately instead of driving it to zero, in a set that grows with the
       noise.  ``noise_width=0`` turns it off.
 
-    * ``regressor="hybrid"`` (an option; not the default, docs/math.md §9.17) puts one measured
-      signal back into the torque's ``Y_d``: the velocity error's share of ``a_r``,
-      ``Y_SL(q_d, v_d, v_d, a_d + k Lambda edot)`` with ``k = max(0, 1 - noise_width w /
-      ||edot||_P)`` (:func:`damping_share`): zero inside the noise band, near one in a
-      transient far above it.  ``M Lambda edot`` is the damping of a coupled chain's heavy
-      mode: a 12-joint continuous chain tracks with it (0.165 mm) and misses without (2.66
-      mm), but the Panda under the paper's disturbance bursts with it (``rho_hat`` to 1.5e5 at
-      0.46 s); ``"desired"`` is ``k = 0``.
+    * ``regressor="hybrid"`` (docs/math.md §9.17) adds one measured signal to the torque:
+      ``k M0(q_d) Lambda edot``, the velocity error's share of ``M a_r`` through the URDF's
+      inertia ``M0``, with ``k = max(0, 1 - noise_width w / ||edot||_P)``
+      (:func:`damping_share`): zero inside the noise band, near one in a transient far above
+      it.  It is the damping of a coupled chain's heavy mode: a 12-joint continuous chain
+      tracks with it (0.165 mm) and misses without (2.66 mm).  Through the learned inertia
+      instead, which nothing keeps positive definite, it was a negative damping on the Panda
+      (``rho_hat`` burst to 1.5e5); ``"desired"`` is ``k = 0``.
     * ``sigma_noise=0.01``: inside the noise band the weights also leak towards ``theta0``
       (:meth:`leak_weights`, docs/math.md §9.19): the noise's bias over a period otherwise
       makes them drift.
@@ -149,8 +150,8 @@ class RobustFEL(SlotineLiController):
         Phi_min: floor of the boundary layer (>= 0); default 0.
         sampled_boundary: keep the layer's gain within what period ``dt`` supports.
         boundary_gain: the constant ``c`` of that cap.
-        regressor: ``"desired"`` (default), ``"hybrid"`` or ``"measured"``: where ``Y`` is
-            evaluated (docs/math.md §9.14, §9.17).
+        regressor: ``"hybrid"`` (default), ``"desired"`` or ``"measured"``: where ``Y`` is
+            evaluated, and the hybrid damping (docs/math.md §9.14, §9.17).
         noise_width: the layer's least width and the bound's dead zone, in noise levels ``w``
             of ``s`` (>= 0; 0: off); default 16.
         noise_window: averaging time of the noise level [s] (> 0); default 0.05.
