@@ -69,36 +69,81 @@ def _dot(x, y):
     return acc
 
 
+#: The rows of RobustFEL's compiled workspace ``(ROWS, nv)`` (``RobustFEL._rows``), the
+#: signals of the last step: ``e, edot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau``.
+E, E_DOT, S, V_R, A_R, A_H, TAU_PD, TAU_NN, TAU_R, TAU = range(10)
+ROWS = 10
+#: The gain matrices of ``RobustFEL._gains`` ``(3, nv, nv)``.
+GAIN_LAMBDA, GAIN_P, GAIN_K_D = range(3)
+#: The constants of ``RobustFEL._constants`` (gains and values derived from them).
+NOISE_KEEP, NOISE_WIDTH, SIGMA_THETA, SIGMA_NOISE, GAMMA, SIGMA, PHI_MIN, DECAY, DT = range(9)
+
+
+class RowBuffer:
+    """A ``(ROWS, n)`` :attr:`array` of RobustFEL's compiled step (:data:`E` ...) and its rows
+    as :attr:`views`, made once (a view costs as much as a small numpy operation).  A copy
+    (``copy.deepcopy``, pickle) views its own array."""
+
+    def __init__(self, n: int) -> None:
+        self.__setstate__(np.zeros((ROWS, n)))
+
+    def __getstate__(self) -> np.ndarray:
+        return self.array
+
+    def __setstate__(self, array: np.ndarray) -> None:
+        self.array = array
+        self.views = tuple(array)  # e, e_dot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau
+
+
+def robust_fel_gains(controller: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A :class:`~rfel_pin.controllers.RobustFEL`'s gains in the kernels' layout: the matrices
+    ``(3, nv, nv)`` (:data:`GAIN_LAMBDA` ...) and the constants (:data:`NOISE_KEEP` ...).
+    Packed by ``RobustFEL._derive`` whenever a gain changes, as each argument of a kernel costs
+    its unboxing at every call."""
+    c = controller
+    gains = np.stack((c.Lambda, c.P, c.K_D))
+    constants = [c._noise_keep, c.noise_width, c.sigma_theta, c.sigma_noise, c.gamma, c.sigma]
+    return gains, np.array([*constants, c.Phi_min, c._decay, c.dt])
+
+
 @_jit
 def robust_fel_signals(  # the first part of RobustFEL._equations, before the regressor
-    e, e_dot, v_d, a_d, Lambda, P, s_last, noise_power, noise_keep, noise_width, out
+    q, v, q_d, v_d, a_d, e_manifold, gains, constants, s_last, noise_power, rows
 ):
-    """``out = [s; v_r; a_r; a_h]`` ``(4, nv)`` and ``(nu, k)``: the reference signals
-    ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d + Lambda edot``
-    (:meth:`SlotineLiController.reference_signals
+    """The rows ``e, edot, s, v_r, a_r, a_h`` of ``rows`` (see :data:`ROWS`); returns the noise
+    power ``nu`` and the hybrid share ``k``.
+
+    ``e = q_d - q`` (``e_manifold``, Pinocchio's difference, when not empty), ``edot = v_d -
+    v``, the reference signals ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d
+    + Lambda edot`` (:meth:`SlotineLiController.reference_signals
     <rfel_pin.controllers.learning.SlotineLiController.reference_signals>`), the noise power
     ``nu`` updated with ``s`` (:meth:`RobustFEL.measure_noise
     <rfel_pin.controllers.RobustFEL.measure_noise>`; ``s_last`` empty before the first step),
     the hybrid model's share ``k`` of ``Lambda edot`` (:func:`~rfel_pin.controllers.robust.
     damping_share` of ``||edot||_P`` and the band ``noise_width w``) and its acceleration
     ``a_h = a_d + k (a_r - a_d)``."""
-    n = e.shape[0]
+    n = v.shape[0]
+    Lambda, P = gains[GAIN_LAMBDA], gains[GAIN_P]
+    e, e_dot, s = rows[E], rows[E_DOT], rows[S]
+    for i in range(n):
+        e[i] = e_manifold[i] if e_manifold.shape[0] == n else q_d[i] - q[i]
+        e_dot[i] = v_d[i] - v[i]
     for i in range(n):
         lam_e, lam_e_dot = 0.0, 0.0  # (Lambda e)_i, (Lambda edot)_i
         for j in range(n):
             lam_e += Lambda[i, j] * e[j]
             lam_e_dot += Lambda[i, j] * e_dot[j]
-        out[0, i] = e_dot[i] + lam_e
-        out[1, i] = v_d[i] + lam_e
-        out[2, i] = a_d[i] + lam_e_dot
+        s[i] = e_dot[i] + lam_e
+        rows[V_R, i] = v_d[i] + lam_e
+        rows[A_R, i] = a_d[i] + lam_e_dot
     if s_last.shape[0] == n:
-        d = out[0] - s_last
-        noise_power += noise_keep * (_dot(_mat_vec(P, d), d) - noise_power)
-    band = noise_width * math.sqrt(0.5 * noise_power)
+        d = s - s_last
+        noise_power += constants[NOISE_KEEP] * (_dot(_mat_vec(P, d), d) - noise_power)
+    band = constants[NOISE_WIDTH] * math.sqrt(0.5 * noise_power)
     e_dot_norm = math.sqrt(_dot(_mat_vec(P, e_dot), e_dot))  # ||edot||_P
     share = 0.0 if e_dot_norm <= band else 1.0 - band / e_dot_norm
     for i in range(n):
-        out[3, i] = a_d[i] + share * (out[2, i] - a_d[i])
+        rows[A_H, i] = a_d[i] + share * (rows[A_R, i] - a_d[i])
     return noise_power, share
 
 
@@ -117,44 +162,25 @@ def with_friction(y_rigid, w, v_eps, out):
 
 @_jit
 def robust_fel_step(
-    e,
-    e_dot,
-    s,
-    Y,
-    Y_nn,
-    K_D,
-    P,
-    theta_hat,
-    theta0,
-    Gamma,
-    sigma_theta,
-    sigma_noise,
-    a_hat,
-    gamma,
-    sigma,
-    Phi,
-    Phi_min,
-    cap,
-    noise_width,
-    noise_power,
-    decay,
-    dt,
-    saturated,
-    torques,
-    theta_next,
-    a_next,
-):
+    rows, Y, Y_nn, gains, constants, theta_hat, theta0, Gamma, a_hat, Phi, noise_power, cap,
+    saturated, theta_next, a_next,
+):  # fmt: skip
     """The rest of RobustFEL's period once ``Y`` (the law's regressor) and ``Y_nn`` (the
     torque's: ``Y``, or the hybrid model's) are known, ``(nv, p)`` each, in the order of
-    ``RobustFEL._equations``.
+    ``RobustFEL._equations``, on the signals :func:`robust_fel_signals` wrote into ``rows``.
 
     ``Gamma`` is ``(p, p)``, or ``(1, 1)`` for a scalar gain; ``cap`` is the sampled boundary
-    cap (0 when off).  Writes ``torques = [tau_pd; tau_nn; tau_r; tau]`` [N m] ``(4, nv)`` and
+    cap (0 when off).  Writes the rows ``tau_pd, tau_nn, tau_r, tau`` [N m] of ``rows`` and
     the next ``theta_hat`` and ``a_hat`` into ``theta_next`` ``(p,)`` and ``a_next`` ``(3,)``;
     returns the floats ``rho_hat, s_norm, Phi_eff`` and the next ``Phi``.  (Arrays are
     written into the caller's, not returned: numba's boxing of a returned array costs more
-    than the arithmetic here.)
+    than the arithmetic here; and the gains come packed, as each argument costs its unboxing.)
     """
+    e, e_dot, s = rows[E], rows[E_DOT], rows[S]
+    K_D, P = gains[GAIN_K_D], gains[GAIN_P]
+    noise_width, sigma_theta = constants[NOISE_WIDTH], constants[SIGMA_THETA]
+    sigma_noise, gamma, sigma = constants[SIGMA_NOISE], constants[GAMMA], constants[SIGMA]
+    Phi_min, decay, dt = constants[PHI_MIN], constants[DECAY], constants[DT]
     noise = math.sqrt(0.5 * noise_power)  # w [rad/s]
     tau_pd = _mat_vec(K_D, s)  # K_D s
     tau_nn = _mat_vec(Y_nn, theta_hat)  # Y theta_hat
@@ -175,8 +201,8 @@ def robust_fel_step(
     # (10) the torque, with tau_r = k_r P s
     for i in range(s.shape[0]):
         tau_r = k_r * P_s[i]
-        torques[0, i], torques[1, i], torques[2, i] = tau_pd[i], tau_nn[i], tau_r
-        torques[3, i] = tau_pd[i] + tau_nn[i] + tau_r
+        rows[TAU_PD, i], rows[TAU_NN, i], rows[TAU_R, i] = tau_pd[i], tau_nn[i], tau_r
+        rows[TAU, i] = tau_pd[i] + tau_nn[i] + tau_r
     theta_next[:] = theta_hat
     a_next[:] = a_hat
     if not saturated:

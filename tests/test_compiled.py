@@ -113,20 +113,33 @@ def test_robust_fel_compiled_on_a_continuous_joint(tmp_path: Any) -> None:
     close(fast.theta_hat, readable.theta_hat, "theta_hat")
 
 
-def test_changed_gain_reaches_the_compiled_step() -> None:
-    """A gain changed between steps (alpha: the layer's decay factor is derived from it) acts
-    on the compiled step as on the readable one."""
+GAIN_CHANGES = {
+    "alpha and Gamma": {"alpha": 40.0, "Gamma": 0.5},
+    "packed scalars": {"gamma": 7.0, "sigma": 0.4, "noise_width": 3.0, "sigma_noise": 2.0},
+    "packed matrices": {"Lambda": 30.0, "K_D": 2.0, "P": 1.0},
+    "dt and floors": {"dt": 2e-3, "Phi_min": 0.3, "boundary_gain": 0.1},
+    "cap off": {"sampled_boundary": False, "noise_width": 0.0, "a_hat": np.array([40.0, 5, 1])},
+}
+
+
+@pytest.mark.parametrize("change", list(GAIN_CHANGES))
+def test_changed_gain_reaches_the_compiled_step(change: str) -> None:
+    """A gain changed between steps acts on the compiled step as on the readable one: the
+    compiled step reads its gains packed (rfel_pin.compiled.robust_fel_gains), re-packed when a
+    gain is assigned; ``sampled_boundary``, a plain attribute, is read at every step."""
     robot = load_robot("twolink")
     traj = CircleTrajectory.paper(robot)
     ctrls = [RobustFEL(robot, dt=1e-3, compiled=c) for c in (False, True)]
     q_d, v_d, a_d = traj.sample(0.1)
     for c in ctrls:
-        c.step(0.1, q_d + 1e-3, v_d, q_d, v_d, a_d)
-        c.alpha = 40.0
-        c.Gamma = 0.5
-        c.step(0.101, q_d + 1e-3, v_d, q_d, v_d, a_d)
-    assert ctrls[0].Phi == pytest.approx(ctrls[1].Phi, rel=RTOL)
-    close(ctrls[1].theta_hat, ctrls[0].theta_hat, "theta_hat")
+        for k in range(3):
+            c.step(0.1 + k * 1e-3, q_d + 1e-3 * k, v_d, q_d, v_d, a_d)
+        for name, value in GAIN_CHANGES[change].items():
+            setattr(c, name, value)
+        for k in range(3, 6):
+            c.step(0.1 + k * 1e-3, q_d + 1e-3 * k, v_d + 0.05, q_d, v_d, a_d)
+    for name in ("Phi", "Phi_eff", "rho_hat", "theta_hat", "a_hat", "tau"):
+        close(getattr(ctrls[1], name), getattr(ctrls[0], name), name)
 
 
 def test_friction_columns_compiled_equal_readable() -> None:

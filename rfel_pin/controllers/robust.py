@@ -156,9 +156,10 @@ class RobustFEL(SlotineLiController):
         noise_window: averaging time of the noise level [s] (> 0); default 0.05.
         sigma_noise: the weights' leak towards ``theta0`` inside the noise band [1/s] (>= 0;
             0: off; off too without a band, ``noise_width=0``); default 0.01.
-        compiled: run the step compiled (:mod:`rfel_pin.compiled`: the same
-            equations, tested equal to 1e-12, about ten times faster on small arms); default
-            on when numba is installed.  ``False``: :meth:`_equations`, the readable form.
+        compiled: run the step compiled (:mod:`rfel_pin.compiled`: the same equations,
+            tested equal to 1e-12); default on when numba is installed; its signals (``e``,
+            ``s``, ``tau``, ...) are then rows of a buffer the next step overwrites (copy them,
+            or read :attr:`signals`).  ``False``: :meth:`_equations`, the readable form.
     """
 
     name = "robust_fel"
@@ -234,7 +235,7 @@ class RobustFEL(SlotineLiController):
         if compiled and not COMPILED:
             raise MissingDependency("numba", "RobustFEL(compiled=True)", "compiled")
         self.compiled = COMPILED if compiled is None else bool(compiled)
-        self._no_s_last = np.zeros(0)  # s_last of the compiled step before the first step
+        self._no_rows, self._vector_space = np.zeros(0), robot.nq == robot.nv  # _compiled_step
         self.reset()
         self._finish_init()
 
@@ -249,6 +250,7 @@ class RobustFEL(SlotineLiController):
         self._kd_share = 0.0  # dt lambda_max(M_start^-1 K_D), see boundary_cap
         self.noise_power = 0.0  # nu [rad^2/s^2], the mean of ||s_k - s_k-1||_P^2
         self.s_last: FloatArray | None = None  # s of the last step (measure_noise)
+        self._rows = compiled.RowBuffer(self.robot.nv)  # the compiled step's signals
         kd_default = getattr(self, "_kd_default", None)
         if kd_default is not None and self.K_D is self._kd_fitted:  # undo fit_damping
             self.K_D = kd_default
@@ -262,10 +264,13 @@ class RobustFEL(SlotineLiController):
             self._inverse_inertia = inverse_inertia_bound(self.P, (self.M_start,))
             self._kd_share = sampled_gain(self.M_start, self.K_D, self.dt)
         self._noise_keep = 1.0 - math.exp(-self.dt / self.noise_window)  # the mean's step
-        # for the compiled step: Gamma as a matrix ((1, 1) for a scalar), Phi's decay factor
+        self._decay = math.exp(-self.alpha * self.dt)  # Phi's decay factor over dt
+        # for the compiled step: Gamma as a matrix ((1, 1) for a scalar), the other gains
+        # packed (rfel_pin.compiled.robust_fel_gains), the cap once M_start is known
         Gamma = self.Gamma
         self._Gamma_2d = np.full((1, 1), Gamma) if isinstance(Gamma, float) else Gamma
-        self._decay = math.exp(-self.alpha * self.dt)
+        self._gains, self._constants = compiled.robust_fel_gains(self)
+        self._cap = math.nan if self.M_start is None else self.boundary_cap()
 
     def _compute(
         self,
@@ -373,16 +378,16 @@ class RobustFEL(SlotineLiController):
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
     ) -> FloatArray:
         """:meth:`_equations` through :func:`rfel_pin.compiled.robust_fel_signals` and
-        :func:`~rfel_pin.compiled.robust_fel_step`; the basis's regressors between them."""
-        nv = self.robot.nv
-        e, e_dot = self._errors(q, v, q_d, v_d)
-        signals = np.empty((4, nv))  # [s; v_r; a_r; a_h]
-        s_last = self._no_s_last if self.s_last is None else self.s_last
+        :func:`~rfel_pin.compiled.robust_fel_step`, the basis's regressors between them, on
+        the rows of one buffer (``_rows``, ``(ROWS, nv)``) that the kernels write in place."""
+        rows = self._rows.array
+        e, e_dot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau = self._rows.views
+        # e = q_d (-) q: computed by the kernel on a vector-space arm, else Pinocchio's
+        e_q = self._no_rows if self._vector_space else self._errors(q, v, q_d, v_d)[0]
         self.noise_power, share = compiled.robust_fel_signals(
-            e, e_dot, v_d, a_d, self.Lambda, self.P, s_last, self.noise_power,
-            self._noise_keep, self.noise_width, signals,
+            q, v, q_d, v_d, a_d, e_q, self._gains, self._constants,
+            self._no_rows if self.s_last is None else self.s_last, self.noise_power, rows,
         )  # fmt: skip
-        s, v_r, a_r, a_h = signals
         if self.regressor == "measured":
             Y = Y_nn = self.basis.slotine_li(q, v, v_r, a_r)
         else:
@@ -390,20 +395,18 @@ class RobustFEL(SlotineLiController):
         if self.regressor == "hybrid" and share > 0.0:
             Y = Y.copy()  # the basis reuses its buffer
             Y_nn = self.basis.slotine_li(q_d, v_d, v_d, a_h)
-        cap = self.boundary_cap() if self.sampled_boundary else 0.0
-        torques = np.empty((4, nv))  # [tau_pd; tau_nn; tau_r; tau]
+        cap = self._cap if self.sampled_boundary else 0.0
         theta_hat, a_hat = np.empty_like(self.theta_hat), np.empty(3)
         self.rho_hat, self.s_norm, self.Phi_eff, self.Phi = compiled.robust_fel_step(
-            e, e_dot, s, Y, Y_nn, self.K_D, self.P, self.theta_hat, self.theta0, self._Gamma_2d,
-            self.sigma_theta, self.sigma_noise, self.a_hat, self.gamma, self.sigma, self.Phi,
-            self.Phi_min, cap, self.noise_width, self.noise_power, self._decay, self.dt,
-            self.saturated, torques, theta_hat, a_hat,
+            rows, Y, Y_nn, self._gains, self._constants, self.theta_hat, self.theta0,
+            self._Gamma_2d, self.a_hat, self.Phi, self.noise_power, cap, self.saturated,
+            theta_hat, a_hat,
         )  # fmt: skip
-        self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s
+        self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s.copy()  # not a view
         self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
-        self.tau_pd, self.tau_nn, self.tau_r, self.tau = torques
+        self.tau_pd, self.tau_nn, self.tau_r, self.tau = tau_pd, tau_nn, tau_r, tau
         self.steps += 1
-        return self.tau
+        return tau
 
     def effective_layer(self, rho_hat: float) -> float:
         """The boundary layer (19) is evaluated in: ``Phi``, floored at ``Phi_min``, at
