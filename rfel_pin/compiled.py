@@ -80,19 +80,19 @@ NOISE_KEEP, NOISE_WIDTH, SIGMA_THETA, SIGMA_NOISE, GAMMA, SIGMA, PHI_MIN, DECAY,
 
 
 class RowBuffer:
-    """A ``(ROWS, n)`` :attr:`array` of RobustFEL's compiled step (:data:`E` ...) and its rows
-    as :attr:`views`, made once (a view costs as much as a small numpy operation).  A copy
-    (``copy.deepcopy``, pickle) views its own array."""
+    """A ``(rows, n)`` :attr:`array` the kernels write in place (RobustFEL's :data:`ROWS`, the
+    RK4's :data:`RK4_ROWS`) and its rows as :attr:`views`, made once (a view costs as much as a
+    small numpy operation).  A copy (``copy.deepcopy``, pickle) views its own array."""
 
-    def __init__(self, n: int) -> None:
-        self.__setstate__(np.zeros((ROWS, n)))
+    def __init__(self, rows: int, n: int) -> None:
+        self.__setstate__(np.zeros((rows, n)))
 
     def __getstate__(self) -> np.ndarray:
         return self.array
 
     def __setstate__(self, array: np.ndarray) -> None:
         self.array = array
-        self.views = tuple(array)  # e, e_dot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau
+        self.views = tuple(array)
 
 
 def robust_fel_gains(controller: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -230,35 +230,51 @@ def _gain(Gamma, x):
     return Gamma[0, 0] * x if Gamma.shape[0] == 1 else _mat_vec(Gamma, x)
 
 
+#: The rows of the compiled RK4's workspace ``(RK4_ROWS, nv)`` (``Plant._rk4``): the state
+#: ``q, v``, the torque held and the friction coefficients, the stage's state ``q_s, v_s`` and
+#: force, the weighted sums of the stages' velocities and accelerations.
+Q, V, TAU_HELD, F_V, F_C, Q_S, V_S, FORCE, SUM_V, SUM_A = range(10)
+RK4_ROWS = 10
+
+
 @_jit
-def plant_torque(tau, F_v, F_c, v_eps, v, d, out):
-    """``out = tau - f(v) + d`` [N m] with ``f(v) = F_v v + F_c tanh(v / v_eps)``: the
+def rk4_begin(x, q, v, tau, F_v, F_c, v_eps, d):
+    """The first RK4 stage of a step on a vector-space arm from ``(q, v)`` (copied into ``x``'s
+    rows): its force ``tau - f(v) + d`` [N m], ``f(v) = F_v v + F_c tanh(v / v_eps)``, the
     generalized force of (9) that :meth:`Plant.acceleration
     <rfel_pin.simulation.Plant.acceleration>` hands to the articulated-body algorithm."""
     for i in range(v.shape[0]):
-        out[i] = tau[i] - (F_v[i] * v[i] + F_c[i] * math.tanh(v[i] / v_eps)) + d[i]
+        x[Q, i], x[V, i], x[TAU_HELD, i], x[F_V, i], x[F_C, i] = q[i], v[i], tau[i], F_v[i], F_c[i]
+        x[FORCE, i] = tau[i] - (F_v[i] * v[i] + F_c[i] * math.tanh(v[i] / v_eps)) + d[i]
 
 
 @_jit
-def rk4_stage(q, v, u, a, c, q_out, v_out):
-    """An RK4 stage's state on a vector-space arm: ``q_out = q + c u``, ``v_out = v + c a``."""
-    for i in range(v.shape[0]):
-        q_out[i] = q[i] + c * u[i]
-        v_out[i] = v[i] + c * a[i]
+def rk4_stage(x, stage, a, c, v_eps, d):
+    """After stage ``stage`` (1, 2 or 3) of :func:`rfel_pin.simulation.plant.rk4_step`, whose
+    acceleration is ``a``: the stage's velocity ``u`` and ``a`` added to the sums (weight 1,
+    2, 2), then the next stage's state ``q_s = q + c u``, ``v_s = v + c a`` and its force
+    ``tau - f(v_s) + d``."""
+    w = 1.0 if stage == 1 else 2.0
+    for i in range(a.shape[0]):
+        u = x[V, i] if stage == 1 else x[V_S, i]
+        x[SUM_V, i] = w * u if stage == 1 else x[SUM_V, i] + w * u
+        x[SUM_A, i] = w * a[i] if stage == 1 else x[SUM_A, i] + w * a[i]
+        x[Q_S, i] = x[Q, i] + c * u
+        v_s = x[V, i] + c * a[i]
+        x[V_S, i] = v_s
+        friction = x[F_V, i] * v_s + x[F_C, i] * math.tanh(v_s / v_eps)
+        x[FORCE, i] = x[TAU_HELD, i] - friction + d[i]
 
 
 @_jit
-def rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
-    """The RK4 step's result on a vector-space arm, as :func:`rfel_pin.simulation.plant.rk4_step`
-    sums it: ``q + h/6 (v + 2 v2 + 2 v3 + v4)``, ``v + h/6 (a1 + 2 a2 + 2 a3 + a4)``; one
-    ``(2, nv)`` array ``[q; v]``."""
-    n = v.shape[0]
-    out = np.empty((2, n))
+def rk4_end(x, a, h):
+    """The last stage's ``v_s`` and acceleration ``a`` added to the sums, and the step's result
+    in the rows ``q, v``: ``q + h/6 (v + 2 v2 + 2 v3 + v4)``, ``v + h/6 (a1 + 2 a2 + 2 a3 +
+    a4)``, as :func:`rfel_pin.simulation.plant.rk4_step` sums them."""
     w = h / 6.0
-    for i in range(n):
-        out[0, i] = q[i] + w * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
-        out[1, i] = v[i] + w * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-    return out
+    for i in range(a.shape[0]):
+        x[Q, i] = x[Q, i] + w * (x[SUM_V, i] + x[V_S, i])
+        x[V, i] = x[V, i] + w * (x[SUM_A, i] + a[i])
 
 
 @_jit

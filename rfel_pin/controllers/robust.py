@@ -250,7 +250,7 @@ class RobustFEL(SlotineLiController):
         self._kd_share = 0.0  # dt lambda_max(M_start^-1 K_D), see boundary_cap
         self.noise_power = 0.0  # nu [rad^2/s^2], the mean of ||s_k - s_k-1||_P^2
         self.s_last: FloatArray | None = None  # s of the last step (measure_noise)
-        self._rows = compiled.RowBuffer(self.robot.nv)  # the compiled step's signals
+        self._rows = compiled.RowBuffer(compiled.ROWS, self.robot.nv)  # compiled signals
         kd_default = getattr(self, "_kd_default", None)
         if kd_default is not None and self.K_D is self._kd_fitted:  # undo fit_damping
             self.K_D = kd_default

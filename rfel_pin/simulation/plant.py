@@ -120,7 +120,7 @@ class Plant:
         #: importable); ``False`` runs their readable forms (:func:`rk4_step`), which the
         #: compiled ones are tested equal to.
         self.compiled = compiled.AVAILABLE and robot.nq == robot.nv
-        self._force, self._stages, self._no_disturbance = np.empty(n), np.empty((6, n)), np.zeros(n)
+        self._rk4, self._no_disturbance = compiled.RowBuffer(compiled.RK4_ROWS, n), np.zeros(n)
 
     def friction(self, v: FloatArray) -> FloatArray:
         """``f(v) = F_v v + F_c tanh(v / v_eps)`` [N m], shape ``(nv,)`` (the smoothed sign of
@@ -183,25 +183,20 @@ class Plant:
     ) -> tuple[FloatArray, FloatArray]:
         """:meth:`advance` on a vector-space arm (``q + dt v`` is ``pin.integrate``): the stages
         of :func:`rk4_step` with :meth:`acceleration`'s force and the state sums compiled
-        (:mod:`rfel_pin.compiled`)."""
-        model, data, aba = self.model, self.data, pin.aba
-        F_v, F_c, v_eps, force = self.friction_v, self.friction_c, self.v_eps, self._force
-        q2, v2, q3, v3, q4, v4 = self._stages  # scratch, (nv,) each
+        (:mod:`rfel_pin.compiled`), on the rows of one buffer (``_rk4``) written in place."""
+        model, data, aba, d = self.model, self.data, pin.aba, self._disturbance
+        x = self._rk4.array  # (RK4_ROWS, nv)
+        x_q, x_v, _, _, _, q_s, v_s, force, _, _ = self._rk4.views
+        F_v, F_c, v_eps, c = self.friction_v, self.friction_c, self.v_eps, 0.5 * h
         for k in range(substeps):
-            t0, d = t + k * h, self._disturbance  # d(t) at every stage, as rk4_step calls it
-            compiled.plant_torque(tau, F_v, F_c, v_eps, v, d(t0), force)
-            a1 = aba(model, data, q, v, force)
-            compiled.rk4_stage(q, v, v, a1, 0.5 * h, q2, v2)
-            compiled.plant_torque(tau, F_v, F_c, v_eps, v2, d(t0 + 0.5 * h), force)
-            a2 = aba(model, data, q2, v2, force)
-            compiled.rk4_stage(q, v, v2, a2, 0.5 * h, q3, v3)
-            compiled.plant_torque(tau, F_v, F_c, v_eps, v3, d(t0 + 0.5 * h), force)
-            a3 = aba(model, data, q3, v3, force)
-            compiled.rk4_stage(q, v, v3, a3, h, q4, v4)
-            compiled.plant_torque(tau, F_v, F_c, v_eps, v4, d(t0 + h), force)
-            a4 = aba(model, data, q4, v4, force)
-            q, v = compiled.rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, h)
-        return q, v
+            t0 = t + k * h  # d(t) at every stage, as rk4_step calls it
+            compiled.rk4_begin(x, q, v, tau, F_v, F_c, v_eps, d(t0))
+            compiled.rk4_stage(x, 1, aba(model, data, x_q, x_v, force), c, v_eps, d(t0 + c))
+            compiled.rk4_stage(x, 2, aba(model, data, q_s, v_s, force), c, v_eps, d(t0 + c))
+            compiled.rk4_stage(x, 3, aba(model, data, q_s, v_s, force), h, v_eps, d(t0 + h))
+            compiled.rk4_end(x, aba(model, data, q_s, v_s, force), h)
+            q, v = x_q, x_v
+        return x_q.copy(), x_v.copy()
 
     def _disturbance(self, t: float) -> FloatArray:
         """``d(t)`` [N m] as a float array (a user's may return a list), zeros without one."""
