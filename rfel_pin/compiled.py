@@ -278,6 +278,29 @@ def rk4_end(x, a, h):
 
 
 @_jit
+def _put(row, k, x):
+    """``row[k : k + len(x)] = x``; the next column."""
+    for i in range(x.shape[0]):
+        row[k + i] = x[i]
+    return k + x.shape[0]
+
+
+@_jit
+def record(
+    block, n, t, q, v, q_d, v_d, e, x, x_d, tau, tau_pd, tau_nn, tau_r, s, rho, Phi, theta, V
+):
+    """Row ``n`` of a :class:`~rfel_pin.simulation.recording.Recorder`'s ``block``: the series
+    in the order of :data:`~rfel_pin.simulation.result.SERIES`, ``||theta||`` for the
+    weights' norm, as :meth:`Recorder.add <rfel_pin.simulation.recording.Recorder.add>`."""
+    row = block[n]
+    row[0] = t
+    k = _put(row, _put(row, _put(row, _put(row, 1, q), v), q_d), v_d)
+    k = _put(row, _put(row, _put(row, k, e), x), x_d)
+    k = _put(row, _put(row, _put(row, _put(row, _put(row, k, tau), tau_pd), tau_nn), tau_r), s)
+    row[k], row[k + 1], row[k + 2], row[k + 3] = rho, Phi, math.sqrt(_dot(theta, theta)), V
+
+
+@_jit
 def sinusoids(amplitude, omega, phase, t):
     """``A_i sin(w_i t + p_i)`` [N m], as :class:`~rfel_pin.simulation.disturbance.Sinusoids`."""
     out = np.empty(amplitude.shape[0])

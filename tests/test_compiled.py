@@ -246,3 +246,35 @@ def test_plant_compiled_takes_a_disturbance_that_returns_a_list() -> None:
     (q0, v0), (q1, v1) = (p.advance(q, v, tau, 0.2, 1e-3, 2) for p in plants)
     close(q1, q0, "q")
     close(v1, v0, "v")
+
+
+@pytest.mark.parametrize("arm", ["twolink", "panda"])
+def test_recorder_compiled_equals_readable(arm: str) -> None:
+    """The compiled sample writer fills every series as the readable one does, over a run of
+    RobustFEL's steps (the readable step's fresh arrays and the compiled step's rows), with
+    and without an x_d and a Lyapunov value."""
+    from rfel_pin.simulation.recording import EndEffector, Recorder
+    from rfel_pin.simulation.result import SERIES
+
+    robot = load_robot(arm)
+    traj = CircleTrajectory.paper(robot) if arm == "twolink" else CircleTrajectory(robot)
+    recorders = [Recorder(robot, 40) for _ in range(2)]
+    recorders[0].compiled = False
+    ee, rng = EndEffector(robot), np.random.default_rng(4)
+    for ctrl in (RobustFEL(robot, dt=1e-3, compiled=c) for c in (False, True)):
+        for k in range(20):
+            q_d, v_d, a_d = traj.sample(k * 1e-3)
+            q, v = q_d + 1e-3 * rng.standard_normal(robot.nq), v_d + 0.1
+            tau = ctrl.step(k * 1e-3, q, v, q_d, v_d, a_d)
+            x, x_d = ee.position(q), (traj.cartesian(k * 1e-3) if k % 3 else None)
+            lyap = float(k) if k % 2 else np.nan
+            for rec in recorders:
+                rec.add(k * 1e-3, q, v, q_d, v_d, x, x_d, tau, ctrl, lyap)
+    results = [rec.result({}, "completed") for rec in recorders]
+    for name in SERIES:
+        a, b = getattr(results[0], name), getattr(results[1], name)
+        assert a.shape == b.shape == (40,) + a.shape[1:], name
+        np.testing.assert_array_equal(np.isnan(b), np.isnan(a), err_msg=name)
+        close(np.nan_to_num(b), np.nan_to_num(a), name)
+    assert np.isnan(results[1].x_d[0]).all() and np.isfinite(results[1].x_d[1]).all()
+    assert (results[1].weight_norm > 0).all() and np.isfinite(results[1].lyapunov[1::2]).all()

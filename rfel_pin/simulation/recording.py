@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import compiled
 from .._validation import FloatArray
 from ..controllers.base import Controller
 from ..robot import Robot
@@ -69,18 +70,25 @@ class Reference:
 
 
 class Recorder:
-    """One preallocated array per series of :data:`~rfel_pin.simulation.result.SERIES`,
-    one row per recorded sample (one ``concatenate`` into a single row per sample costs
-    the same, measured)."""
+    """One array per series of :data:`~rfel_pin.simulation.result.SERIES`, one row per recorded
+    sample: the columns of one preallocated ``block`` (capacity x all the series' widths, in
+    the order of ``SERIES``), which :meth:`add` writes by series or, compiled, in one call
+    (:func:`rfel_pin.compiled.record`, tested equal; ``compiled = False``: by series)."""
 
     def __init__(self, robot: Robot, capacity: int) -> None:
         width = {"q": robot.nq, "q_d": robot.nq, "x": 3, "x_d": 3}
         scalars = {"t", "rho_hat", "Phi", "weight_norm", "lyapunov"}
-        self.arrays = {
-            name: np.zeros(capacity if name in scalars else (capacity, width.get(name, robot.nv)))
-            for name in SERIES
-        }
+        widths = {name: 1 if name in scalars else width.get(name, robot.nv) for name in SERIES}
+        self.block = np.zeros((capacity, sum(widths.values())))
+        self.arrays: dict[str, FloatArray] = {}
+        start = 0
+        for name, w in widths.items():  # a view of the block's columns per series
+            columns = self.block[:, start : start + w]
+            self.arrays[name] = columns[:, 0] if name in scalars else columns
+            start += w
         self.n = 0
+        self.compiled = compiled.AVAILABLE
+        self._no_x_d = np.full(3, math.nan)  # x_d where the trajectory gives none
 
     def add(
         self,
@@ -96,21 +104,25 @@ class Recorder:
         lyapunov: float,
     ) -> None:
         """Write one sample: the state, reference, applied torque and controller signals."""
-        a, n = self.arrays, self.n
+        a, n, c = self.arrays, self.n, controller
+        Phi = getattr(c, "Phi_eff", c.Phi)
+        if self.compiled:  # the same, compiled (rfel_pin.compiled)
+            compiled.record(
+                self.block, n, t, q, v, q_d, v_d, c.e, x, self._no_x_d if x_d is None else x_d,
+                tau, c.tau_pd, c.tau_nn, c.tau_r, c.s, c.rho_hat, Phi, c.theta_hat, lyapunov,
+            )  # fmt: skip
+            self.n = n + 1
+            return
         a["t"][n] = t
         a["q"][n], a["v"][n], a["q_d"][n], a["v_d"][n] = q, v, q_d, v_d
         a["x"][n] = x
         a["x_d"][n] = math.nan if x_d is None else x_d
         a["tau"][n] = tau
-        a["e"][n], a["s"][n] = controller.e, controller.s
-        a["tau_pd"][n], a["tau_nn"][n], a["tau_r"][n] = (
-            controller.tau_pd,
-            controller.tau_nn,
-            controller.tau_r,
-        )
-        a["rho_hat"][n] = controller.rho_hat
-        a["Phi"][n] = getattr(controller, "Phi_eff", controller.Phi)
-        theta = controller.theta_hat
+        a["e"][n], a["s"][n] = c.e, c.s
+        a["tau_pd"][n], a["tau_nn"][n], a["tau_r"][n] = c.tau_pd, c.tau_nn, c.tau_r
+        a["rho_hat"][n] = c.rho_hat
+        a["Phi"][n] = Phi
+        theta = c.theta_hat
         a["weight_norm"][n] = math.sqrt(theta @ theta) if theta.size else 0.0  # ||theta_hat||
         a["lyapunov"][n] = lyapunov
         self.n = n + 1
