@@ -157,7 +157,7 @@ class Controller(ABC):
         a_d = check.vector("a_d", a_d, nv)
         t = _time(t)
         tau = self._compute(t, q, v, q_d, v_d, a_d)
-        if not math.isfinite(tau @ tau):  # NaN, infinity or overflow anywhere in tau
+        if not math.isfinite(tau.dot(tau)):  # NaN, infinity or overflow anywhere in tau
             raise self._divergence(t, tau)
         return tau.copy()
 

@@ -192,7 +192,7 @@ def estimates_finite(controller: Any) -> bool:
     """Whether the controller's learned estimates ``rho_hat`` and ``theta_hat`` are finite
     (``||theta_hat||^2`` finite: an entry beyond ~1e154 counts as diverged too)."""
     theta = controller.theta_hat
-    return math.isfinite(controller.rho_hat) and math.isfinite(theta @ theta)
+    return math.isfinite(controller.rho_hat) and math.isfinite(theta.dot(theta))
 
 
 def _ratio(num: FloatArray, den: FloatArray) -> FloatArray:

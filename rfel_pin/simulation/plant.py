@@ -167,13 +167,13 @@ class Plant:
     ) -> tuple[FloatArray, FloatArray]:
         """:meth:`advance` on checked inputs (what :func:`~rfel_pin.simulation.simulate`
         calls, having checked once)."""
+        h = dt / substeps
+        if self.compiled:  # the same RK4 through rfel_pin.compiled, tested equal
+            return self._advance_compiled(q, v, tau, t, h, substeps)
 
         def qdd(q: FloatArray, v: FloatArray, t: float) -> FloatArray:
             return self.acceleration(q, v, tau, t)
 
-        h = dt / substeps
-        if self.compiled:  # the same RK4 through rfel_pin.compiled, tested equal
-            return self._advance_compiled(q, v, tau, t, h, substeps)
         for k in range(substeps):
             q, v = rk4_step(self.model, qdd, q, v, t + k * h, h)
         return q, v
