@@ -79,6 +79,7 @@ TWINNED = frozenset(
         "rfel_pin/simulation/plant.py",
         "rfel_pin/simulation/divergence.py",
         "rfel_pin/simulation/disturbance.py",
+        "rfel_pin/simulation/recording.py",
     }
 )
 COMPILED = "tests/test_compiled.py"

@@ -12,16 +12,22 @@ inputs (over every option they take) and requires them equal to 1e-12:
   regressor ``Y`` itself is Pinocchio's);
 * :func:`with_friction`: the friction columns of :func:`rfel_pin.robot.friction_columns`
   appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does;
-* :func:`plant_torque`, :func:`rk4_stage`, :func:`rk4_combine`: the force of
-  :meth:`Plant.acceleration <rfel_pin.simulation.Plant.acceleration>` and the state sums of
-  :func:`~rfel_pin.simulation.plant.rk4_step` on a vector-space arm (``aba`` stays Pinocchio's);
+* :func:`rk4_begin`, :func:`rk4_stage`, :func:`rk4_end`: the stages of
+  :func:`~rfel_pin.simulation.plant.rk4_step` on a vector-space arm, each with the force of
+  :meth:`Plant.acceleration <rfel_pin.simulation.Plant.acceleration>` for the next stage
+  (``aba`` stays Pinocchio's);
+* :func:`record`: :meth:`Recorder.add <rfel_pin.simulation.recording.Recorder.add>`;
 * :func:`saturate`, :func:`first_beyond`, :func:`sinusoids`: :meth:`Plant.saturate
   <rfel_pin.simulation.Plant.saturate>`, :meth:`DivergenceLimits.exceeded
   <rfel_pin.simulation.divergence.DivergenceLimits.exceeded>` and
   :class:`~rfel_pin.simulation.disturbance.Sinusoids`.
 
-RobustFEL's kernels write their arrays into arrays the caller allocates: numba's boxing of a
-returned array costs more than their arithmetic.
+What a call costs besides its arithmetic (measured for issue 12, docs/architecture.md): numba
+unboxes every argument at every call (about 0.1 us an array), boxes a returned array, and a
+numpy view costs about what a small numpy operation does.  So the kernels write into
+preallocated buffers of rows (:class:`RowBuffer`: RobustFEL's signals, the RK4's stages),
+whose row views are made once, and RobustFEL's gains come packed in two arrays
+(:func:`robust_fel_gains`, re-packed when a gain changes).
 
 numba is a dependency of the package.  Where it cannot be imported, :data:`AVAILABLE` is false
 and every caller runs its readable form.
