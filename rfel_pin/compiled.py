@@ -23,7 +23,7 @@ inputs (over every option they take) and requires them equal to 1e-12:
   :class:`~rfel_pin.simulation.disturbance.Sinusoids`.
 
 What a call costs besides its arithmetic (measured for issue 12, docs/architecture.md): numba
-unboxes every argument at every call (about 0.1 us an array), boxes a returned array, and a
+unboxes every argument at every call (about 0.15 us an array), boxes a returned array, and a
 numpy view costs about what a small numpy operation does.  So the kernels write into
 preallocated buffers of rows (:class:`RowBuffer`: RobustFEL's signals, the RK4's stages),
 whose row views are made once, and RobustFEL's gains come packed in two arrays
