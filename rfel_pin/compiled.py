@@ -12,16 +12,22 @@ inputs (over every option they take) and requires them equal to 1e-12:
   regressor ``Y`` itself is Pinocchio's);
 * :func:`with_friction`: the friction columns of :func:`rfel_pin.robot.friction_columns`
   appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does;
-* :func:`plant_torque`, :func:`rk4_stage`, :func:`rk4_combine`: the force of
-  :meth:`Plant.acceleration <rfel_pin.simulation.Plant.acceleration>` and the state sums of
-  :func:`~rfel_pin.simulation.plant.rk4_step` on a vector-space arm (``aba`` stays Pinocchio's);
+* :func:`rk4_begin`, :func:`rk4_stage`, :func:`rk4_end`: the stages of
+  :func:`~rfel_pin.simulation.plant.rk4_step` on a vector-space arm, each with the force of
+  :meth:`Plant.acceleration <rfel_pin.simulation.Plant.acceleration>` for the next stage
+  (``aba`` stays Pinocchio's);
+* :func:`record`: :meth:`Recorder.add <rfel_pin.simulation.recording.Recorder.add>`;
 * :func:`saturate`, :func:`first_beyond`, :func:`sinusoids`: :meth:`Plant.saturate
   <rfel_pin.simulation.Plant.saturate>`, :meth:`DivergenceLimits.exceeded
   <rfel_pin.simulation.divergence.DivergenceLimits.exceeded>` and
   :class:`~rfel_pin.simulation.disturbance.Sinusoids`.
 
-RobustFEL's kernels write their arrays into arrays the caller allocates: numba's boxing of a
-returned array costs more than their arithmetic.
+What a call costs besides its arithmetic (measured for issue 12, docs/architecture.md): numba
+unboxes every argument at every call (about 0.15 us an array), boxes a returned array, and a
+numpy view costs about what a small numpy operation does.  So the kernels write into
+preallocated buffers of rows (:class:`RowBuffer`: RobustFEL's signals, the RK4's stages),
+whose row views are made once, and RobustFEL's gains come packed in two arrays
+(:func:`robust_fel_gains`, re-packed when a gain changes).
 
 numba is a dependency of the package.  Where it cannot be imported, :data:`AVAILABLE` is false
 and every caller runs its readable form.
@@ -69,36 +75,81 @@ def _dot(x, y):
     return acc
 
 
+#: The rows of RobustFEL's compiled workspace ``(ROWS, nv)`` (``RobustFEL._rows``), the
+#: signals of the last step: ``e, edot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau``.
+E, E_DOT, S, V_R, A_R, A_H, TAU_PD, TAU_NN, TAU_R, TAU = range(10)
+ROWS = 10
+#: The gain matrices of ``RobustFEL._gains`` ``(3, nv, nv)``.
+GAIN_LAMBDA, GAIN_P, GAIN_K_D = range(3)
+#: The constants of ``RobustFEL._constants`` (gains and values derived from them).
+NOISE_KEEP, NOISE_WIDTH, SIGMA_THETA, SIGMA_NOISE, GAMMA, SIGMA, PHI_MIN, DECAY, DT = range(9)
+
+
+class RowBuffer:
+    """A ``(rows, n)`` :attr:`array` the kernels write in place (RobustFEL's :data:`ROWS`, the
+    RK4's :data:`RK4_ROWS`) and its rows as :attr:`views`, made once (a view costs as much as a
+    small numpy operation).  A copy (``copy.deepcopy``, pickle) views its own array."""
+
+    def __init__(self, rows: int, n: int) -> None:
+        self.__setstate__(np.zeros((rows, n)))
+
+    def __getstate__(self) -> np.ndarray:
+        return self.array
+
+    def __setstate__(self, array: np.ndarray) -> None:
+        self.array = array
+        self.views = tuple(array)
+
+
+def robust_fel_gains(controller: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A :class:`~rfel_pin.controllers.RobustFEL`'s gains in the kernels' layout: the matrices
+    ``(3, nv, nv)`` (:data:`GAIN_LAMBDA` ...) and the constants (:data:`NOISE_KEEP` ...).
+    Packed by ``RobustFEL._derive`` whenever a gain changes, as each argument of a kernel costs
+    its unboxing at every call."""
+    c = controller
+    gains = np.stack((c.Lambda, c.P, c.K_D))
+    constants = [c._noise_keep, c.noise_width, c.sigma_theta, c.sigma_noise, c.gamma, c.sigma]
+    return gains, np.array([*constants, c.Phi_min, c._decay, c.dt])
+
+
 @_jit
 def robust_fel_signals(  # the first part of RobustFEL._equations, before the regressor
-    e, e_dot, v_d, a_d, Lambda, P, s_last, noise_power, noise_keep, noise_width, out
+    q, v, q_d, v_d, a_d, e_manifold, gains, constants, s_last, noise_power, rows
 ):
-    """``out = [s; v_r; a_r; a_h]`` ``(4, nv)`` and ``(nu, k)``: the reference signals
-    ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d + Lambda edot``
-    (:meth:`SlotineLiController.reference_signals
+    """The rows ``e, edot, s, v_r, a_r, a_h`` of ``rows`` (see :data:`ROWS`); returns the noise
+    power ``nu`` and the hybrid share ``k``.
+
+    ``e = q_d - q`` (``e_manifold``, Pinocchio's difference, when not empty), ``edot = v_d -
+    v``, the reference signals ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d
+    + Lambda edot`` (:meth:`SlotineLiController.reference_signals
     <rfel_pin.controllers.learning.SlotineLiController.reference_signals>`), the noise power
     ``nu`` updated with ``s`` (:meth:`RobustFEL.measure_noise
     <rfel_pin.controllers.RobustFEL.measure_noise>`; ``s_last`` empty before the first step),
     the hybrid model's share ``k`` of ``Lambda edot`` (:func:`~rfel_pin.controllers.robust.
     damping_share` of ``||edot||_P`` and the band ``noise_width w``) and its acceleration
     ``a_h = a_d + k (a_r - a_d)``."""
-    n = e.shape[0]
+    n = v.shape[0]
+    Lambda, P = gains[GAIN_LAMBDA], gains[GAIN_P]
+    e, e_dot, s = rows[E], rows[E_DOT], rows[S]
+    for i in range(n):
+        e[i] = e_manifold[i] if e_manifold.shape[0] == n else q_d[i] - q[i]
+        e_dot[i] = v_d[i] - v[i]
     for i in range(n):
         lam_e, lam_e_dot = 0.0, 0.0  # (Lambda e)_i, (Lambda edot)_i
         for j in range(n):
             lam_e += Lambda[i, j] * e[j]
             lam_e_dot += Lambda[i, j] * e_dot[j]
-        out[0, i] = e_dot[i] + lam_e
-        out[1, i] = v_d[i] + lam_e
-        out[2, i] = a_d[i] + lam_e_dot
+        s[i] = e_dot[i] + lam_e
+        rows[V_R, i] = v_d[i] + lam_e
+        rows[A_R, i] = a_d[i] + lam_e_dot
     if s_last.shape[0] == n:
-        d = out[0] - s_last
-        noise_power += noise_keep * (_dot(_mat_vec(P, d), d) - noise_power)
-    band = noise_width * math.sqrt(0.5 * noise_power)
+        d = s - s_last
+        noise_power += constants[NOISE_KEEP] * (_dot(_mat_vec(P, d), d) - noise_power)
+    band = constants[NOISE_WIDTH] * math.sqrt(0.5 * noise_power)
     e_dot_norm = math.sqrt(_dot(_mat_vec(P, e_dot), e_dot))  # ||edot||_P
     share = 0.0 if e_dot_norm <= band else 1.0 - band / e_dot_norm
     for i in range(n):
-        out[3, i] = a_d[i] + share * (out[2, i] - a_d[i])
+        rows[A_H, i] = a_d[i] + share * (rows[A_R, i] - a_d[i])
     return noise_power, share
 
 
@@ -117,47 +168,28 @@ def with_friction(y_rigid, w, v_eps, out):
 
 @_jit
 def robust_fel_step(
-    e,
-    e_dot,
-    s,
-    Y,
-    Y_nn,
-    K_D,
-    P,
-    theta_hat,
-    theta0,
-    Gamma,
-    sigma_theta,
-    sigma_noise,
-    a_hat,
-    gamma,
-    sigma,
-    Phi,
-    Phi_min,
-    cap,
-    noise_width,
-    noise_power,
-    decay,
-    dt,
-    saturated,
-    torques,
-    theta_next,
-    a_next,
-):
-    """The rest of RobustFEL's period once ``Y`` (the law's regressor) and ``Y_nn`` (the
-    torque's: ``Y``, or the hybrid model's) are known, ``(nv, p)`` each, in the order of
-    ``RobustFEL._equations``.
+    rows, Y, gains, constants, theta_hat, theta0, Gamma, a_hat, Phi, noise_power, cap,
+    saturated, theta_next, a_next,
+):  # fmt: skip
+    """The rest of RobustFEL's period once the regressor ``Y`` ``(nv, p)`` is known, in the
+    order of ``RobustFEL._equations``, on the signals :func:`robust_fel_signals` wrote into
+    ``rows`` (the hybrid model's damping is added by the caller).
 
     ``Gamma`` is ``(p, p)``, or ``(1, 1)`` for a scalar gain; ``cap`` is the sampled boundary
-    cap (0 when off).  Writes ``torques = [tau_pd; tau_nn; tau_r; tau]`` [N m] ``(4, nv)`` and
+    cap (0 when off).  Writes the rows ``tau_pd, tau_nn, tau_r, tau`` [N m] of ``rows`` and
     the next ``theta_hat`` and ``a_hat`` into ``theta_next`` ``(p,)`` and ``a_next`` ``(3,)``;
     returns the floats ``rho_hat, s_norm, Phi_eff`` and the next ``Phi``.  (Arrays are
     written into the caller's, not returned: numba's boxing of a returned array costs more
-    than the arithmetic here.)
+    than the arithmetic here; and the gains come packed, as each argument costs its unboxing.)
     """
+    e, e_dot, s = rows[E], rows[E_DOT], rows[S]
+    K_D, P = gains[GAIN_K_D], gains[GAIN_P]
+    noise_width, sigma_theta = constants[NOISE_WIDTH], constants[SIGMA_THETA]
+    sigma_noise, gamma, sigma = constants[SIGMA_NOISE], constants[GAMMA], constants[SIGMA]
+    Phi_min, decay, dt = constants[PHI_MIN], constants[DECAY], constants[DT]
     noise = math.sqrt(0.5 * noise_power)  # w [rad/s]
     tau_pd = _mat_vec(K_D, s)  # K_D s
-    tau_nn = _mat_vec(Y_nn, theta_hat)  # Y theta_hat
+    tau_nn = _mat_vec(Y, theta_hat)  # Y theta_hat
     # (15) the bound estimate, ebar = [e; edot]
     e_bar_norm = math.sqrt(_dot(e, e) + _dot(e_dot, e_dot))
     y_rho = np.array([1.0, e_bar_norm, e_bar_norm * e_bar_norm])  # Y_rho (3,)
@@ -175,8 +207,8 @@ def robust_fel_step(
     # (10) the torque, with tau_r = k_r P s
     for i in range(s.shape[0]):
         tau_r = k_r * P_s[i]
-        torques[0, i], torques[1, i], torques[2, i] = tau_pd[i], tau_nn[i], tau_r
-        torques[3, i] = tau_pd[i] + tau_nn[i] + tau_r
+        rows[TAU_PD, i], rows[TAU_NN, i], rows[TAU_R, i] = tau_pd[i], tau_nn[i], tau_r
+        rows[TAU, i] = tau_pd[i] + tau_nn[i] + tau_r
     theta_next[:] = theta_hat
     a_next[:] = a_hat
     if not saturated:
@@ -204,35 +236,74 @@ def _gain(Gamma, x):
     return Gamma[0, 0] * x if Gamma.shape[0] == 1 else _mat_vec(Gamma, x)
 
 
+#: The rows of the compiled RK4's workspace ``(RK4_ROWS, nv)`` (``Plant._rk4``): the state
+#: ``q, v``, the torque held and the friction coefficients, the stage's state ``q_s, v_s`` and
+#: force, the weighted sums of the stages' velocities and accelerations.
+Q, V, TAU_HELD, F_V, F_C, Q_S, V_S, FORCE, SUM_V, SUM_A = range(10)
+RK4_ROWS = 10
+
+
 @_jit
-def plant_torque(tau, F_v, F_c, v_eps, v, d, out):
-    """``out = tau - f(v) + d`` [N m] with ``f(v) = F_v v + F_c tanh(v / v_eps)``: the
+def rk4_begin(x, q, v, tau, F_v, F_c, v_eps, d):
+    """The first RK4 stage of a step on a vector-space arm from ``(q, v)`` (copied into ``x``'s
+    rows): its force ``tau - f(v) + d`` [N m], ``f(v) = F_v v + F_c tanh(v / v_eps)``, the
     generalized force of (9) that :meth:`Plant.acceleration
     <rfel_pin.simulation.Plant.acceleration>` hands to the articulated-body algorithm."""
     for i in range(v.shape[0]):
-        out[i] = tau[i] - (F_v[i] * v[i] + F_c[i] * math.tanh(v[i] / v_eps)) + d[i]
+        x[Q, i], x[V, i], x[TAU_HELD, i], x[F_V, i], x[F_C, i] = q[i], v[i], tau[i], F_v[i], F_c[i]
+        x[FORCE, i] = tau[i] - (F_v[i] * v[i] + F_c[i] * math.tanh(v[i] / v_eps)) + d[i]
 
 
 @_jit
-def rk4_stage(q, v, u, a, c, q_out, v_out):
-    """An RK4 stage's state on a vector-space arm: ``q_out = q + c u``, ``v_out = v + c a``."""
-    for i in range(v.shape[0]):
-        q_out[i] = q[i] + c * u[i]
-        v_out[i] = v[i] + c * a[i]
+def rk4_stage(x, stage, a, c, v_eps, d):
+    """After stage ``stage`` (1, 2 or 3) of :func:`rfel_pin.simulation.plant.rk4_step`, whose
+    acceleration is ``a``: the stage's velocity ``u`` and ``a`` added to the sums (weight 1,
+    2, 2), then the next stage's state ``q_s = q + c u``, ``v_s = v + c a`` and its force
+    ``tau - f(v_s) + d``."""
+    w = 1.0 if stage == 1 else 2.0
+    for i in range(a.shape[0]):
+        u = x[V, i] if stage == 1 else x[V_S, i]
+        x[SUM_V, i] = w * u if stage == 1 else x[SUM_V, i] + w * u
+        x[SUM_A, i] = w * a[i] if stage == 1 else x[SUM_A, i] + w * a[i]
+        x[Q_S, i] = x[Q, i] + c * u
+        v_s = x[V, i] + c * a[i]
+        x[V_S, i] = v_s
+        friction = x[F_V, i] * v_s + x[F_C, i] * math.tanh(v_s / v_eps)
+        x[FORCE, i] = x[TAU_HELD, i] - friction + d[i]
 
 
 @_jit
-def rk4_combine(q, v, v2, v3, v4, a1, a2, a3, a4, h):
-    """The RK4 step's result on a vector-space arm, as :func:`rfel_pin.simulation.plant.rk4_step`
-    sums it: ``q + h/6 (v + 2 v2 + 2 v3 + v4)``, ``v + h/6 (a1 + 2 a2 + 2 a3 + a4)``; one
-    ``(2, nv)`` array ``[q; v]``."""
-    n = v.shape[0]
-    out = np.empty((2, n))
+def rk4_end(x, a, h):
+    """The last stage's ``v_s`` and acceleration ``a`` added to the sums, and the step's result
+    in the rows ``q, v``: ``q + h/6 (v + 2 v2 + 2 v3 + v4)``, ``v + h/6 (a1 + 2 a2 + 2 a3 +
+    a4)``, as :func:`rfel_pin.simulation.plant.rk4_step` sums them."""
     w = h / 6.0
-    for i in range(n):
-        out[0, i] = q[i] + w * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
-        out[1, i] = v[i] + w * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
-    return out
+    for i in range(a.shape[0]):
+        x[Q, i] = x[Q, i] + w * (x[SUM_V, i] + x[V_S, i])
+        x[V, i] = x[V, i] + w * (x[SUM_A, i] + a[i])
+
+
+@_jit
+def _put(row, k, x):
+    """``row[k : k + len(x)] = x``; the next column."""
+    for i in range(x.shape[0]):
+        row[k + i] = x[i]
+    return k + x.shape[0]
+
+
+@_jit
+def record(
+    block, n, t, q, v, q_d, v_d, e, x, x_d, tau, tau_pd, tau_nn, tau_r, s, rho, Phi, theta, V
+):
+    """Row ``n`` of a :class:`~rfel_pin.simulation.recording.Recorder`'s ``block``: the series
+    in the order of :data:`~rfel_pin.simulation.result.SERIES`, ``||theta||`` for the
+    weights' norm, as :meth:`Recorder.add <rfel_pin.simulation.recording.Recorder.add>`."""
+    row = block[n]
+    row[0] = t
+    k = _put(row, _put(row, _put(row, _put(row, 1, q), v), q_d), v_d)
+    k = _put(row, _put(row, _put(row, k, e), x), x_d)
+    k = _put(row, _put(row, _put(row, _put(row, _put(row, k, tau), tau_pd), tau_nn), tau_r), s)
+    row[k], row[k + 1], row[k + 2], row[k + 3] = rho, Phi, math.sqrt(_dot(theta, theta)), V
 
 
 @_jit

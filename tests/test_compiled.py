@@ -113,20 +113,33 @@ def test_robust_fel_compiled_on_a_continuous_joint(tmp_path: Any) -> None:
     close(fast.theta_hat, readable.theta_hat, "theta_hat")
 
 
-def test_changed_gain_reaches_the_compiled_step() -> None:
-    """A gain changed between steps (alpha: the layer's decay factor is derived from it) acts
-    on the compiled step as on the readable one."""
+GAIN_CHANGES = {
+    "alpha and Gamma": {"alpha": 40.0, "Gamma": 0.5},
+    "packed scalars": {"gamma": 7.0, "sigma": 0.4, "noise_width": 3.0, "sigma_noise": 2.0},
+    "packed matrices": {"Lambda": 30.0, "K_D": 2.0, "P": 1.0},
+    "dt and floors": {"dt": 2e-3, "Phi_min": 0.3, "boundary_gain": 0.1},
+    "cap off": {"sampled_boundary": False, "noise_width": 0.0, "a_hat": np.array([40.0, 5, 1])},
+}
+
+
+@pytest.mark.parametrize("change", list(GAIN_CHANGES))
+def test_changed_gain_reaches_the_compiled_step(change: str) -> None:
+    """A gain changed between steps acts on the compiled step as on the readable one: the
+    compiled step reads its gains packed (rfel_pin.compiled.robust_fel_gains), re-packed when a
+    gain is assigned; ``sampled_boundary``, a plain attribute, is read at every step."""
     robot = load_robot("twolink")
     traj = CircleTrajectory.paper(robot)
     ctrls = [RobustFEL(robot, dt=1e-3, compiled=c) for c in (False, True)]
     q_d, v_d, a_d = traj.sample(0.1)
     for c in ctrls:
-        c.step(0.1, q_d + 1e-3, v_d, q_d, v_d, a_d)
-        c.alpha = 40.0
-        c.Gamma = 0.5
-        c.step(0.101, q_d + 1e-3, v_d, q_d, v_d, a_d)
-    assert ctrls[0].Phi == pytest.approx(ctrls[1].Phi, rel=RTOL)
-    close(ctrls[1].theta_hat, ctrls[0].theta_hat, "theta_hat")
+        for k in range(3):
+            c.step(0.1 + k * 1e-3, q_d + 1e-3 * k, v_d, q_d, v_d, a_d)
+        for name, value in GAIN_CHANGES[change].items():
+            setattr(c, name, value)
+        for k in range(3, 6):
+            c.step(0.1 + k * 1e-3, q_d + 1e-3 * k, v_d + 0.05, q_d, v_d, a_d)
+    for name in ("Phi", "Phi_eff", "rho_hat", "theta_hat", "a_hat", "tau"):
+        close(getattr(ctrls[1], name), getattr(ctrls[0], name), name)
 
 
 def test_friction_columns_compiled_equal_readable() -> None:
@@ -233,3 +246,35 @@ def test_plant_compiled_takes_a_disturbance_that_returns_a_list() -> None:
     (q0, v0), (q1, v1) = (p.advance(q, v, tau, 0.2, 1e-3, 2) for p in plants)
     close(q1, q0, "q")
     close(v1, v0, "v")
+
+
+@pytest.mark.parametrize("arm", ["twolink", "panda"])
+def test_recorder_compiled_equals_readable(arm: str) -> None:
+    """The compiled sample writer fills every series as the readable one does, over a run of
+    RobustFEL's steps (the readable step's fresh arrays and the compiled step's rows), with
+    and without an x_d and a Lyapunov value."""
+    from rfel_pin.simulation.recording import EndEffector, Recorder
+    from rfel_pin.simulation.result import SERIES
+
+    robot = load_robot(arm)
+    traj = CircleTrajectory.paper(robot) if arm == "twolink" else CircleTrajectory(robot)
+    recorders = [Recorder(robot, 40) for _ in range(2)]
+    recorders[0].compiled = False
+    ee, rng = EndEffector(robot), np.random.default_rng(4)
+    for ctrl in (RobustFEL(robot, dt=1e-3, compiled=c) for c in (False, True)):
+        for k in range(20):
+            q_d, v_d, a_d = traj.sample(k * 1e-3)
+            q, v = q_d + 1e-3 * rng.standard_normal(robot.nq), v_d + 0.1
+            tau = ctrl.step(k * 1e-3, q, v, q_d, v_d, a_d)
+            x, x_d = ee.position(q), (traj.cartesian(k * 1e-3) if k % 3 else None)
+            lyap = float(k) if k % 2 else np.nan
+            for rec in recorders:
+                rec.add(k * 1e-3, q, v, q_d, v_d, x, x_d, tau, ctrl, lyap)
+    results = [rec.result({}, "completed") for rec in recorders]
+    for name in SERIES:
+        a, b = getattr(results[0], name), getattr(results[1], name)
+        assert a.shape == b.shape == (40,) + a.shape[1:], name
+        np.testing.assert_array_equal(np.isnan(b), np.isnan(a), err_msg=name)
+        close(np.nan_to_num(b), np.nan_to_num(a), name)
+    assert np.isnan(results[1].x_d[0]).all() and np.isfinite(results[1].x_d[1]).all()
+    assert (results[1].weight_norm > 0).all() and np.isfinite(results[1].lyapunov[1::2]).all()
