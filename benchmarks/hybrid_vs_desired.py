@@ -1,9 +1,10 @@
-"""RobustFEL's hybrid model (docs/math.md §9.17) against the default desired model, 4 s runs.
+"""RobustFEL's hybrid model (the default, docs/math.md §9.17) against the desired model alone.
 
 For twolink, Panda and UR5 in the paper scenario, the paper scenario without friction and
-the robustness scenario (RobustFEL's other defaults, from rest at ``q_d(0)``): the
+the robustness scenario (RobustFEL's other defaults, from rest at ``q_d(0)``, 4 s): the
 last-period Cartesian RMS [mm] and the largest bound estimate ``rho_hat`` [N m] of each.
-The Panda without friction is the case where the hybrid model's bound bursts.
+The Panda without friction is the case where the hybrid model's first form, its damping
+through the learned inertia, burst (rho_hat 1.5e5 N m, 2.55 mm).
 
 Usage::
 

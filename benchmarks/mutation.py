@@ -347,7 +347,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "compiled step: the hybrid damping left out of tau_pd",
         ROBUST,
-        (r"torques\[0\] \+= tau_h",),
+        (r"tau_pd \+= tau_h",),
         "pass",
         (
             "tests/test_controllers.py::"
