@@ -1,0 +1,1 @@
+python benchmarks/sensing_study.py --arms panda --presets ur --controllers pd,robust_fel,robust_fel_desired --seed 1 --json benchmarks/results/sensing/panda_ur_seed1.json
