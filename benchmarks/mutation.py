@@ -346,8 +346,8 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     M(
         "compiled step: the hybrid damping left out of tau_pd",
-        ROBUST,
-        (r"tau_pd \+= tau_h",),
+        "rfel_pin/compiled.py",
+        (r"rows\[TAU_PD, i\] \+= tau_h\[i\]",),
         "pass",
         (
             "tests/test_controllers.py::"

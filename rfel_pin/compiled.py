@@ -9,7 +9,8 @@ inputs (over every option they take) and requires them equal to 1e-12:
 * :func:`robust_fel_signals` and :func:`robust_fel_step`: :meth:`RobustFEL._equations
   <rfel_pin.controllers.RobustFEL._equations>` before and after the regressor: the reference
   signals and the noise level, then (10), (15), (19)-(21) and the layer's decay (the
-  regressor ``Y`` itself is Pinocchio's);
+  regressor ``Y`` itself is Pinocchio's); :func:`add_hybrid_damping`, the hybrid model's
+  damping ``k M0(q_d) Lambda edot`` from ``crba``'s upper triangle;
 * :func:`with_friction`: the friction columns of :func:`rfel_pin.robot.friction_columns`
   appended to a rigid-body regressor, as :class:`~rfel_pin.bases.PinocchioBasis` does;
 * :func:`rk4_begin`, :func:`rk4_stage`, :func:`rk4_end`: the stages of
@@ -62,6 +63,20 @@ def _mat_vec(A, x):
         acc = 0.0
         for j in range(A.shape[1]):
             acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@_jit
+def upper_mat_vec(U, x):
+    """``M x`` for the symmetric ``(n, n)`` ``M`` whose upper triangle is ``U`` (its lower
+    one is not read): ``Robot.mass_matrix(q) @ x`` from Pinocchio's ``crba`` output."""
+    n = x.shape[0]
+    out = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += (U[i, j] if i <= j else U[j, i]) * x[j]
         out[i] = acc
     return out
 
@@ -228,6 +243,18 @@ def robust_fel_step(
         a_dot = gamma * s_out * y_rho - sigma * a_hat
         a_next[:] = np.maximum(a_hat + dt * a_dot, 0.0)
     return rho_hat, s_norm, Phi_eff, Phi * decay
+
+
+@_jit
+def add_hybrid_damping(M0_upper, a_d, rows):
+    """The hybrid model's damping (docs/math.md §9.17) added to the rows ``tau_pd`` and
+    ``tau`` of ``rows``: ``M0 (a_h - a_d)`` = ``k M0(q_d) Lambda edot`` [N m], with ``M0``'s
+    upper triangle from ``crba`` (:func:`upper_mat_vec`) and the row ``a_h`` that
+    :func:`robust_fel_signals` wrote."""
+    tau_h = upper_mat_vec(M0_upper, rows[A_H] - a_d)
+    for i in range(a_d.shape[0]):
+        rows[TAU_PD, i] += tau_h[i]
+        rows[TAU, i] += tau_h[i]
 
 
 @_jit

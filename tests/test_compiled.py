@@ -142,6 +142,20 @@ def test_changed_gain_reaches_the_compiled_step(change: str) -> None:
         close(getattr(ctrls[1], name), getattr(ctrls[0], name), name)
 
 
+def test_upper_mat_vec_is_the_mass_matrix_product() -> None:
+    """The hybrid damping's product: ``upper_mat_vec(crba(q), x)`` is ``M(q) x`` with the
+    full, symmetric ``M`` of ``Robot.mass_matrix`` (numpy's product), whatever the lower
+    triangle of its input holds."""
+    robot = load_robot("panda")
+    rng = np.random.default_rng(3)
+    q = robot.random_configuration(rng)
+    x = rng.standard_normal(7)
+    upper = robot.mass_matrix_upper_unchecked(q).copy()
+    upper[np.tril_indices(7, -1)] = 1e3  # garbage below the diagonal: never read
+    expected = robot.mass_matrix(q) @ x
+    np.testing.assert_allclose(compiled.upper_mat_vec(upper, x), expected, rtol=1e-12, atol=1e-12)
+
+
 def test_friction_columns_compiled_equal_readable() -> None:
     robot = load_robot("panda")
     readable, fast = PinocchioBasis(robot, friction=True), PinocchioBasis(robot, friction=True)

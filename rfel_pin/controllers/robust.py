@@ -399,10 +399,9 @@ class RobustFEL(SlotineLiController):
             theta_hat, a_hat,
         )  # fmt: skip
         if self.regressor == "hybrid" and share > 0.0:
-            # §9.17's damping k M0(q_d) Lambda edot (a_h - a_d = k Lambda edot), in tau_pd
-            tau_h = self.robot.mass_matrix(q_d) @ (a_h - a_d)  # (nv,) [N m]
-            tau_pd += tau_h
-            tau += tau_h
+            # §9.17's damping k M0(q_d) Lambda edot, added to tau_pd and tau; M0 from crba
+            M0_upper = self.robot.mass_matrix_upper_unchecked(q_d)  # (nv, nv), upper part
+            compiled.add_hybrid_damping(M0_upper, a_d, rows)
         self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s.copy()  # not a view
         self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
         self.tau_pd, self.tau_nn, self.tau_r, self.tau = tau_pd, tau_nn, tau_r, tau
