@@ -309,3 +309,39 @@ def test_the_command_line_on_a_one_joint_arm(
         out, err = capsys.readouterr()
         assert code == 2, command
         assert "nv = 1" in err and "at least 2 joints" in err and "Traceback" not in out + err
+
+
+def test_computed_torque_gains_are_not_cut_on_a_coupled_chain(tmp_path: Path) -> None:
+    """Computed torque's feedback acts through M(q), so its sampled share is K_v dt whatever
+    the coupling: its default K_v is min(60, 0.15 / dt) = 60 /s on the 12-joint chain, where
+    the torque-level bandwidth kappa is lowered below 3 /s; with it computed torque tracks the
+    chain on the nominal plant (0.007 mm measured; 57 mm with the cut gains)."""
+    robot = _load(tmp_path, "chain12", um.continuous_chain(12))
+    assert robot_scales(robot, 1e-3).kappa < 3.0
+    ctrl = ComputedTorque(robot, dt=1e-3)
+    np.testing.assert_allclose(ctrl.K_v, 60.0 * np.eye(12))
+    np.testing.assert_allclose(ctrl.K_p, 900.0 * np.eye(12))
+    result = simulate(robot, ctrl, CircleTrajectory(robot), 4.0, on_divergence="stop")
+    assert result.status == "completed"
+    assert result.metrics()["rms_cart_last"] < 0.1e-3
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known miss (docs/urdf.md): the 12-joint chain under +-20 % parameters and "
+    "friction, 33.5 mm under RobustFEL's defaults against computed torque's 2.54 mm; "
+    "K_D's diagonal shape starves the heavy modes (benchmarks/results/chain_robustness.md)",
+)
+def test_twelve_joint_chain_meets_the_robustness_criterion(tmp_path: Path) -> None:
+    """Issue 13's criterion under +-20 % parameters and friction: <= 1 mm and <= half of
+    computed torque's in the same scenario."""
+    robot = _load(tmp_path, "chain12", um.continuous_chain(12))
+    rms = {}
+    for ctrl in (RobustFEL(robot, dt=1e-3), ComputedTorque(robot, dt=1e-3)):
+        result = simulate(
+            robot, ctrl, CircleTrajectory(robot), 4.0, scenario=robustness_scenario(),
+            on_divergence="stop",
+        )  # fmt: skip
+        rms[type(ctrl).__name__] = result.metrics()["rms_cart_last"]
+    assert rms["RobustFEL"] <= 1e-3
+    assert rms["RobustFEL"] <= rms["ComputedTorque"] / 2

@@ -10,7 +10,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import Robot
 from .base import Controller, PDTerm
-from .defaults import robot_scales
+from .defaults import robot_scales, sampling_bandwidth
 
 
 class ComputedTorque(PDTerm, Controller):
@@ -25,7 +25,9 @@ class ComputedTorque(PDTerm, Controller):
         robot: the arm (nominal model).
         dt: control period [s].
         K_p: acceleration stiffness [1/s^2]; default ``(kappa/2)^2``.
-        K_v: acceleration damping [1/s]; default ``kappa``.
+        K_v: acceleration damping [1/s]; default ``kappa = min(60, 0.15 / dt)``
+            (:func:`~rfel_pin.controllers.defaults.sampling_bandwidth`: not lowered for a
+            coupled ``M``, as the torque-level gains of the other controllers are).
         model_robot: a different nominal model to use (e.g. with wrong parameters).
     """
 
@@ -41,9 +43,11 @@ class ComputedTorque(PDTerm, Controller):
         model_robot: Robot | None = None,
     ) -> None:
         super().__init__(robot, dt=dt)
-        sc = robot_scales(robot, self.dt)
-        self.K_p = (sc.kappa / 2) ** 2 if K_p is None else K_p
-        self.K_v = sc.kappa if K_v is None else K_v
+        robot_scales(robot, self.dt)  # refuses a singular M(q) with the fix
+        # the feedback acts through M(q): the sampling rate's bandwidth, not the coupled cut
+        kappa = sampling_bandwidth(self.dt)  # [1/s]
+        self.K_p = (kappa / 2) ** 2 if K_p is None else K_p
+        self.K_v = kappa if K_v is None else K_v
         if model_robot is not None and (
             not isinstance(model_robot, Robot)
             or (model_robot.nq, model_robot.nv) != (robot.nq, robot.nv)

@@ -73,6 +73,14 @@ class RobotScales:
         return np.diag(self.kappa * self.m)
 
 
+def sampling_bandwidth(dt: float) -> float:
+    """``min(60, 0.15 / dt)`` [1/s]: the bandwidth a loop sampled at ``dt`` holds, before
+    ``kappa`` is lowered for a coupled ``M`` (:func:`robot_scales`).  Gains that act through
+    the model's ``M`` (computed torque's ``K_v``, ``K_p``) take this one: their sampled share
+    is ``K_v dt`` whatever the coupling."""
+    return min(60.0, 0.15 / dt)
+
+
 def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> RobotScales:
     """Scales of ``robot`` for control period ``dt``.
 
@@ -89,7 +97,7 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
     diags = np.array([np.diag(m) for m in masses])
     raw = np.median(diags, axis=0)
     raw = np.maximum(raw, 1e-12 * raw.max())  # M_ii > 0 once load_robot's audit passed
-    kappa = min(60.0, 0.15 / dt)
+    kappa = sampling_bandwidth(dt)
     # a light joint raised towards 1e-3 of the heaviest, within its own sampled budget
     mdiag = np.minimum(np.maximum(raw, 1e-3 * raw.max()), raw * RAISE_BUDGET / (kappa * dt))
     # the coupled sampled-loop number dt lambda_max(M^-1 K_D) (module docstring)
