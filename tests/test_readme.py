@@ -18,3 +18,32 @@ def test_readme_library_example_runs(capsys) -> None:
     out = capsys.readouterr().out
     mm = float(re.search(r"([0-9.]+) mm", out).group(1))
     assert 0 < mm <= 0.2
+
+
+def test_readme_speed_figures_are_the_committed_benchmark_run() -> None:
+    """The README's speed sentence quotes benchmarks/results/before_after_issue12.md (the
+    output of bench_engine_before_after.py): each median (old, new, ratio) as rounded there."""
+    root = Path(__file__).resolve().parents[1]
+    readme = " ".join((root / "README.md").read_text(encoding="utf-8").split())
+    results = (root / "benchmarks/results/before_after_issue12.md").read_text(encoding="utf-8")
+    sim = {
+        (m[1], m[2]): (float(m[3]), m[4])
+        for m in re.finditer(r"^\| (\w+) \| wall \| (before|after)[^|]*\| \d+ \| \d+ \| ([\d.]+) "
+                             r"\|[^|]*\|[^|]*\| ([\d.]*x?) ?\|$", results, re.M)
+    }  # fmt: skip
+    step = {
+        (m[1], m[2]): (float(m[3]), m[4])
+        for m in re.finditer(r"^\| (\w+) \| \| (old|new) \| \d+ \| ([\d.]+) \|[^|]*\|[^|]*\| "
+                             r"([\d.]*x?) ?\|$", results, re.M)
+    }  # fmt: skip
+    quoted = (
+        f"`simulate` takes {sim['twolink', 'after'][0]:.0f} µs per step on the two-link paper "
+        f"scenario ({sim['twolink', 'before'][0]:.0f} µs before the rewrite, "
+        f"{sim['twolink', 'after'][1]}) and {sim['panda', 'after'][0]:.0f} µs on the Panda "
+        f"({sim['panda', 'before'][0]:.0f} µs, {sim['panda', 'after'][1]}); the public "
+        f"`RobustFEL.step` {step['twolink', 'new'][0]:.0f} µs on the two-link arm "
+        f"({step['twolink', 'old'][0]:.0f} µs, {step['twolink', 'new'][1]}) and "
+        f"{step['panda', 'new'][0]:.0f} µs on the Panda ({step['panda', 'old'][0]:.0f} µs, "
+        f"{step['panda', 'new'][1]})"
+    )
+    assert quoted in readme
