@@ -91,8 +91,9 @@ def _dot(x, y):
 
 
 #: The rows of RobustFEL's compiled workspace ``(ROWS, nv)`` (``RobustFEL._rows``), the
-#: signals of the last step: ``e, edot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau``.
-E, E_DOT, S, V_R, A_R, A_H, TAU_PD, TAU_NN, TAU_R, TAU = range(10)
+#: signals of the last step: ``e, edot, s, v_r, a_r, k Lambda edot, tau_pd, tau_nn, tau_r,
+#: tau``.
+E, E_DOT, S, V_R, A_R, K_LAMBDA_EDOT, TAU_PD, TAU_NN, TAU_R, TAU = range(10)
 ROWS = 10
 #: The gain matrices of ``RobustFEL._gains`` ``(3, nv, nv)``.
 GAIN_LAMBDA, GAIN_P, GAIN_K_D = range(3)
@@ -131,8 +132,8 @@ def robust_fel_gains(controller: Any) -> tuple[np.ndarray, np.ndarray]:
 def robust_fel_signals(  # the first part of RobustFEL._equations, before the regressor
     q, v, q_d, v_d, a_d, e_manifold, gains, constants, s_last, noise_power, rows
 ):
-    """The rows ``e, edot, s, v_r, a_r, a_h`` of ``rows`` (see :data:`ROWS`); returns the noise
-    power ``nu`` and the hybrid share ``k``.
+    """The rows ``e, edot, s, v_r, a_r, k Lambda edot`` of ``rows`` (see :data:`ROWS`);
+    returns the noise power ``nu`` and the hybrid share ``k``.
 
     ``e = q_d - q`` (``e_manifold``, Pinocchio's difference, when not empty), ``edot = v_d -
     v``, the reference signals ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``, ``a_r = a_d
@@ -141,8 +142,8 @@ def robust_fel_signals(  # the first part of RobustFEL._equations, before the re
     ``nu`` updated with ``s`` (:meth:`RobustFEL.measure_noise
     <rfel_pin.controllers.RobustFEL.measure_noise>`; ``s_last`` empty before the first step),
     the hybrid model's share ``k`` of ``Lambda edot`` (:func:`~rfel_pin.controllers.robust.
-    damping_share` of ``||edot||_P`` and the band ``noise_width w``) and its acceleration
-    ``a_h = a_d + k (a_r - a_d)``."""
+    damping_share` of ``||edot||_P`` and the band ``noise_width w``) and ``k Lambda edot = k
+    (a_r - a_d)`` [rad/s^2]."""
     n = v.shape[0]
     Lambda, P = gains[GAIN_LAMBDA], gains[GAIN_P]
     e, e_dot, s = rows[E], rows[E_DOT], rows[S]
@@ -164,7 +165,7 @@ def robust_fel_signals(  # the first part of RobustFEL._equations, before the re
     e_dot_norm = math.sqrt(_dot(_mat_vec(P, e_dot), e_dot))  # ||edot||_P
     share = 0.0 if e_dot_norm <= band else 1.0 - band / e_dot_norm
     for i in range(n):
-        rows[A_H, i] = a_d[i] + share * (rows[A_R, i] - a_d[i])
+        rows[K_LAMBDA_EDOT, i] = share * (rows[A_R, i] - a_d[i])
     return noise_power, share
 
 
@@ -246,13 +247,13 @@ def robust_fel_step(
 
 
 @_jit
-def add_hybrid_damping(M0_upper, a_d, rows):
-    """The hybrid model's damping (docs/math.md §9.17) added to the rows ``tau_pd`` and
-    ``tau`` of ``rows``: ``M0 (a_h - a_d)`` = ``k M0(q_d) Lambda edot`` [N m], with ``M0``'s
-    upper triangle from ``crba`` (:func:`upper_mat_vec`) and the row ``a_h`` that
-    :func:`robust_fel_signals` wrote."""
-    tau_h = upper_mat_vec(M0_upper, rows[A_H] - a_d)
-    for i in range(a_d.shape[0]):
+def add_hybrid_damping(M0_upper, rows):
+    """The hybrid model's damping (docs/math.md §9.17) ``k M0(q_d) Lambda edot`` [N m] added
+    to the rows ``tau_pd`` and ``tau`` of ``rows``, with ``M0``'s upper triangle from ``crba``
+    (:func:`upper_mat_vec`) and the row ``k Lambda edot`` that :func:`robust_fel_signals`
+    wrote."""
+    tau_h = upper_mat_vec(M0_upper, rows[K_LAMBDA_EDOT])
+    for i in range(tau_h.shape[0]):
         rows[TAU_PD, i] += tau_h[i]
         rows[TAU, i] += tau_h[i]
 

@@ -380,7 +380,7 @@ class RobustFEL(SlotineLiController):
         :func:`~rfel_pin.compiled.robust_fel_step`, the basis's regressors between them, on
         the rows of one buffer (``_rows``, ``(ROWS, nv)``) that the kernels write in place."""
         rows = self._rows.array
-        e, e_dot, s, v_r, a_r, a_h, tau_pd, tau_nn, tau_r, tau = self._rows.views
+        e, e_dot, s, v_r, a_r, _, tau_pd, tau_nn, tau_r, tau = self._rows.views  # _: k Lambda edot
         # e = q_d (-) q: computed by the kernel on a vector-space arm, else Pinocchio's
         e_q = self._no_rows if self._vector_space else self._errors(q, v, q_d, v_d)[0]
         self.noise_power, share = compiled.robust_fel_signals(
@@ -401,7 +401,7 @@ class RobustFEL(SlotineLiController):
         if self.regressor == "hybrid" and share > 0.0:
             # §9.17's damping k M0(q_d) Lambda edot, added to tau_pd and tau; M0 from crba
             M0_upper = self.robot.mass_matrix_upper_unchecked(q_d)  # (nv, nv), upper part
-            compiled.add_hybrid_damping(M0_upper, a_d, rows)
+            compiled.add_hybrid_damping(M0_upper, rows)
         self.theta_hat, self.a_hat, self.s_last = theta_hat, a_hat, s.copy()  # not a view
         self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
         self.tau_pd, self.tau_nn, self.tau_r, self.tau = tau_pd, tau_nn, tau_r, tau
