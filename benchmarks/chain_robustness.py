@@ -10,6 +10,13 @@ Every figure of benchmarks/results/chain_robustness.md is printed by one part of
     python benchmarks/chain_robustness.py long [--duration 20]   # RFEL per period
     python benchmarks/chain_robustness.py seeds [--seeds 1 2]    # other parameter draws
     python benchmarks/chain_robustness.py shaped            # RFEL with K_D = c M(q0)
+    python benchmarks/chain_robustness.py defaults          # RFEL's defaults since §9.18
+
+The parts before ``defaults`` study the diagonal default ``K_D = kappa diag(m)`` (fitted to the
+start pose) with ``Gamma`` at the lowered ``kappa``, RobustFEL's defaults when the study was
+made; they run it as :func:`diagonal_rfel`, so they still give the study's figures.  Since
+then the default ``K_D`` of a coupled chain is ``60 M(q0)`` with ``Gamma`` at 60 /s
+(docs/math.md §9.18): ``defaults`` runs that.
 
 Each run is the default circle at dt = 1 ms, ``on_divergence="stop"``; the error is the
 last-period (2 s) Cartesian RMS unless a part says otherwise.  ``--json PATH`` appends the rows.
@@ -32,10 +39,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import urdf_models as um  # noqa: E402  (the chain's URDF, written by the tests' builder)
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, RobustFEL, load_robot, simulate  # noqa: E402
-from rfel_pin.controllers.defaults import robot_scales, sampled_gain  # noqa: E402
+from rfel_pin.controllers.defaults import KD_BUDGET, robot_scales, sampled_gain  # noqa: E402
 from rfel_pin.simulation.scenario import robustness_scenario  # noqa: E402
 
 DT = 1e-3
+PARTS = ("scales", "baseline", "ct", "rfel", "long", "seeds", "shaped", "defaults")
 ROWS: list[dict[str, Any]] = []
 
 
@@ -97,6 +105,16 @@ def run(robot: Any, label: str, ctrl: Any, scen: str, duration: float = 4.0, see
     return result
 
 
+def diagonal_rfel(robot: Any, **options: Any) -> Any:
+    """RobustFEL with the diagonal ``kappa diag(m)`` fitted to the start pose's budget and
+    ``Gamma`` at the lowered ``kappa``: the defaults this study was made on."""
+    sc = robot_scales(robot, DT)
+    m0 = robot.mass_matrix(CircleTrajectory(robot).q_start)
+    k_d = np.diag(sc.kappa * sc.m)
+    k_d = k_d * min(1.0, KD_BUDGET / sampled_gain(m0, k_d, DT))
+    return RobustFEL(robot, dt=DT, K_D=options.pop("K_D", k_d), **options)
+
+
 def part_scales(robot: Any) -> None:
     """Gains, friction and parameter draws; no simulation."""
     sc = robot_scales(robot, DT)
@@ -114,7 +132,7 @@ def part_scales(robot: Any) -> None:
     ev = np.linalg.eigvals(np.linalg.solve(m0, np.diag(sc.m))).real
     print(f"lambda(M(q0)^-1 diag m): max {ev.max():.4g} min {ev.min():.4g} [dimensionless]")
     ct = ComputedTorque(robot, dt=DT)
-    rf = RobustFEL(robot, dt=DT)
+    rf = diagonal_rfel(robot)
     print(
         f"CT gains: K_p {np.max(ct.K_p):.4g} /s^2, K_v {np.max(ct.K_v):.4g} /s "
         f"(uncapped: {kappa0**2 / 4:g}, {kappa0:g})"
@@ -122,7 +140,8 @@ def part_scales(robot: Any) -> None:
     print(
         f"RFEL: Lambda {np.max(rf.Lambda):.4g} /s, "
         f"Gamma {float(np.max(rf.Gamma)):.4g}, gamma {rf.gamma:.4g}, "
-        f"K_D share at q0 {sampled_gain(m0, rf.K_D, DT):.4g} (fitted to 1 at step 0)"
+        f"K_D share at q0 {sampled_gain(m0, np.diag(sc.kappa * sc.m), DT):.4g} "
+        "(fitted to 1 at step 0)"
     )
     # friction of the scenario (friction_relative: F = value * m_i)
     fv, fc = 1.0 * sc.m, 0.75 * sc.m
@@ -161,7 +180,7 @@ def part_scales(robot: Any) -> None:
 
 
 def part_baseline(robot: Any) -> None:
-    run(robot, "RobustFEL", RobustFEL(robot, dt=DT), "full")
+    run(robot, "RobustFEL, diagonal K_D", diagonal_rfel(robot), "full")
     run(robot, "ComputedTorque", ComputedTorque(robot, dt=DT), "full")
     run(robot, "PD", PD(robot, dt=DT), "full")
 
@@ -180,18 +199,18 @@ def part_ct(robot: Any) -> None:
 
 def part_rfel(robot: Any) -> None:
     for scen in ("params", "friction", "viscous", "coulomb"):
-        run(robot, "RobustFEL", RobustFEL(robot, dt=DT), scen)
-    base = RobustFEL(robot, dt=DT)
+        run(robot, "RobustFEL, diagonal K_D", diagonal_rfel(robot), scen)
+    base = diagonal_rfel(robot)
     kappa0 = min(60.0, 0.15 / DT)
     boost = (kappa0 / base.scales.kappa) ** 2
     run(
         robot,
         f"RFEL Gamma x{boost:.0f} (kappa0)",
-        RobustFEL(robot, dt=DT, Gamma=base.Gamma * boost),
+        diagonal_rfel(robot, Gamma=base.Gamma * boost),
         "full",
     )
-    run(robot, "RFEL Gamma x25", RobustFEL(robot, dt=DT, Gamma=base.Gamma * 25), "full")
-    run(robot, "RFEL regressor=measured", RobustFEL(robot, dt=DT, regressor="measured"), "full")
+    run(robot, "RFEL Gamma x25", diagonal_rfel(robot, Gamma=base.Gamma * 25), "full")
+    run(robot, "RFEL regressor=measured", diagonal_rfel(robot, regressor="measured"), "full")
 
 
 def part_shaped(robot: Any) -> None:
@@ -201,20 +220,33 @@ def part_shaped(robot: Any) -> None:
     q0 = CircleTrajectory(robot).q_start
     m0 = robot.mass_matrix(q0)
     for c in (15.0, 60.0):
-        run(robot, f"RFEL K_D = {c:g} M(q0)", RobustFEL(robot, dt=DT, K_D=c * m0), "full")
-    run(robot, "RFEL K_D = 60 M(q0)", RobustFEL(robot, dt=DT, K_D=60.0 * m0), "nominal")
-    run(robot, "RFEL K_D = 60 M(q0)", RobustFEL(robot, dt=DT, K_D=60.0 * m0), "full", 10.0)
+        run(robot, f"RFEL K_D = {c:g} M(q0)", diagonal_rfel(robot, K_D=c * m0), "full")
+    run(robot, "RFEL K_D = 60 M(q0)", diagonal_rfel(robot, K_D=60.0 * m0), "nominal")
+    run(robot, "RFEL K_D = 60 M(q0)", diagonal_rfel(robot, K_D=60.0 * m0), "full", 10.0)
 
 
-def part_long(robot: Any, duration: float) -> None:
-    result = run(robot, "RobustFEL", RobustFEL(robot, dt=DT), "full", duration)
+def part_defaults(robot: Any, seeds: list[int]) -> None:
+    """RobustFEL's defaults since docs/math.md §9.18: ``K_D = 60 M(q0)`` at the first step and
+    ``Gamma`` at 60 /s; against computed torque at its default gains (60 /s since §10)."""
+    run(robot, "RobustFEL defaults", RobustFEL(robot, dt=DT), "nominal")
+    for seed in [0, *seeds]:
+        run(robot, "RobustFEL defaults", RobustFEL(robot, dt=DT), "full", seed=seed)
+        run(robot, "ComputedTorque", ComputedTorque(robot, dt=DT), "full", seed=seed)
+    part_long(robot, 10.0, RobustFEL(robot, dt=DT), "RobustFEL defaults")
+
+
+def part_long(
+    robot: Any, duration: float, ctrl: Any = None, label: str = "RobustFEL, diagonal K_D"
+) -> None:
+    ctrl = diagonal_rfel(robot) if ctrl is None else ctrl
+    result = run(robot, label, ctrl, "full", duration)
     ec = np.linalg.norm(result.cartesian_error, axis=1)
     for k in range(int(duration // 2)):
         w = (result.t >= 2 * k) & (result.t < 2 * k + 2)
         rms = 1e3 * float(np.sqrt(np.mean(ec[w] ** 2)))
         ROWS.append(
             {
-                "label": "RobustFEL per period",
+                "label": f"{label} per period",
                 "period": k,
                 "rms_cart_mm": rms,
                 "rho_hat_end": float(result.rho_hat[w][-1]),
@@ -232,14 +264,14 @@ def part_long(robot: Any, duration: float) -> None:
 
 def part_seeds(robot: Any, seeds: list[int]) -> None:
     for seed in seeds:
-        run(robot, "RobustFEL", RobustFEL(robot, dt=DT), "full", seed=seed)
+        run(robot, "RobustFEL, diagonal K_D", diagonal_rfel(robot), "full", seed=seed)
         run(robot, "CT default gains", ComputedTorque(robot, dt=DT), "full", seed=seed)
         run(robot, "CT kappa=60 gains", ct_uncapped(robot), "full", seed=seed)
 
 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("part", choices=("scales", "baseline", "ct", "rfel", "long", "seeds", "shaped"))
+    p.add_argument("part", choices=PARTS)
     p.add_argument("--duration", type=float, default=20.0, help="for 'long' [s]")
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="for 'seeds'")
     p.add_argument("--json", type=Path, help="append the rows to this JSON file")
@@ -253,6 +285,7 @@ def main(argv: list[str] | None = None) -> None:
         "long": lambda: part_long(robot, args.duration),
         "seeds": lambda: part_seeds(robot, args.seeds),
         "shaped": lambda: part_shaped(robot),
+        "defaults": lambda: part_defaults(robot, args.seeds),
     }[args.part]()
     if args.json:
         old = json.loads(args.json.read_text()) if args.json.exists() else []

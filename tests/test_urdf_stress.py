@@ -93,49 +93,128 @@ def test_twelve_joint_chain_tracks_nominal(tmp_path: Path) -> None:
 
 
 def test_twelve_joint_chain_tracks_nominal_under_the_defaults(tmp_path: Path) -> None:
-    """The same chain under RobustFEL's defaults (the hybrid model, docs/math.md §9.17): the
-    same claims (0.165 mm and rho_hat <= 2e2 measured)."""
+    """The same chain under RobustFEL's defaults (the hybrid model, docs/math.md §9.17, and the
+    inertia-shaped K_D of §9.18): the same claims (0.015 mm and rho_hat <= 13 measured)."""
     result = _chain12_run(tmp_path)
     assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] < 0.5e-3
     assert result.rho_hat.max() < 1e3
 
 
-def test_twelve_joint_chain_misses_with_the_desired_model_alone(tmp_path: Path) -> None:
-    """Why the default is the hybrid model: the model on the desired trajectory alone
-    (``regressor="desired"``) misses the same claims on the same chain (2.66 mm measured):
-    the chain's start transient is damped mostly by ``M Lambda edot``, which that model
-    drops."""
-    result = _chain12_run(tmp_path, regressor="desired")
-    assert result.status == "completed"
-    assert result.metrics()["rms_cart_last"] > 1e-3 or result.rho_hat.max() > 1e3
+def _fitted_diagonal(robot: Any) -> np.ndarray:
+    """``kappa diag(m)`` lowered to a share of KD_BUDGET at the circle's start (eigenvalues by
+    numpy): the diagonal default before the coupled chain's K_D took the inertia's shape."""
+    sc = robot_scales(robot, 1e-3)
+    m0 = robot.mass_matrix(CircleTrajectory(robot).q_start)
+    share = 1e-3 * float(
+        np.linalg.eigvals(np.linalg.solve(m0, np.diag(sc.kappa * sc.m))).real.max()
+    )
+    return np.diag(sc.kappa * sc.m) * min(1.0, KD_BUDGET / share)
 
 
-def test_default_damping_is_fitted_to_the_start_pose(tmp_path: Path) -> None:
-    """RobustFEL lowers its default K_D at the first step until dt lambda_max(M(q0)^-1 K_D)
-    (an eigenvalue computed here by numpy) is KD_BUDGET at the start pose, when it was more;
-    a K_D given by the user is kept, and reset() restores the unfitted default.  The 12-joint
-    chain at the circle's start has a share of 1.59."""
+def test_twelve_joint_chain_needs_the_hybrid_damping_under_a_diagonal_k_d(tmp_path: Path) -> None:
+    """Why the model is hybrid (docs/math.md §9.17): under a diagonal K_D (the fitted
+    ``kappa diag(m)``, as a user's own diagonal gains would be) the chain tracks with the
+    hybrid model (0.165 mm measured) and misses with the model on the desired trajectory alone
+    (2.66 mm): the heavy mode's start transient is damped mostly by ``k M0 Lambda edot``."""
+    robot = _load(tmp_path, "chain12", um.continuous_chain(12))
+    traj, k_d = CircleTrajectory(robot), _fitted_diagonal(robot)
+    rms = {}
+    for regressor in ("hybrid", "desired"):
+        ctrl = RobustFEL(robot, dt=1e-3, K_D=k_d, regressor=regressor)
+        result = simulate(robot, ctrl, traj, 4.0, on_divergence="stop")
+        assert result.status == "completed"
+        rms[regressor] = result.metrics()["rms_cart_last"]
+    assert rms["hybrid"] < 0.5e-3 < 1e-3 < rms["desired"], rms
+
+
+def _crba(robot: Any, q: np.ndarray) -> np.ndarray:
+    """M(q) from Pinocchio's CRBA, its upper triangle mirrored (an independent path)."""
+    import pinocchio as pin
+
+    m = pin.crba(robot.model, robot.model.createData(), q)
+    return np.triu(m) + np.triu(m, 1).T
+
+
+def test_default_damping_takes_the_inertia_shape_on_a_coupled_chain(tmp_path: Path) -> None:
+    """On the 12-joint chain (kappa lowered below 3 /s for a diagonal K_D) RobustFEL's default
+    K_D becomes 60 M(q0) at the first step (docs/math.md §9.18): every mode of M(q0)^-1 K_D
+    decays at 60 /s (eigenvalues by numpy), its Gamma is (60 / kappa)^2 times AdaptiveFEL's;
+    a K_D given by the user is kept, and reset() restores the unfitted default."""
+    from rfel_pin import AdaptiveFEL
+
     robot = _load(tmp_path, "chain12", um.continuous_chain(12))
     traj = CircleTrajectory(robot)
     q0, v0 = traj.q_start, np.zeros(robot.nv)
     q_d, v_d, a_d = traj.sample(0.0)
     ctrl = RobustFEL(robot, dt=1e-3)
+    kappa = robot_scales(robot, 1e-3).kappa
+    assert kappa < 3.0
+    assert ctrl.Gamma == pytest.approx(AdaptiveFEL(robot, dt=1e-3).Gamma * (60 / kappa) ** 2)
     unfitted = ctrl.K_D.copy()
-
-    def share(k_d: np.ndarray) -> float:
-        m = robot.mass_matrix(q0)
-        return 1e-3 * float(np.linalg.eigvals(np.linalg.solve(m, k_d)).real.max())
-
-    assert share(unfitted) > KD_BUDGET
     ctrl.step(0.0, q0, v0, q_d, v_d, a_d)
-    assert share(ctrl.K_D) == pytest.approx(KD_BUDGET, rel=1e-9)
-    np.testing.assert_allclose(ctrl.K_D * share(unfitted), unfitted * KD_BUDGET, rtol=1e-9)
+    np.testing.assert_allclose(ctrl.K_D, 60.0 * _crba(robot, q0), rtol=1e-9)
+    rates = np.linalg.eigvals(np.linalg.solve(_crba(robot, q0), ctrl.K_D)).real
+    np.testing.assert_allclose(rates, 60.0, rtol=1e-6)
     ctrl.reset()
     np.testing.assert_array_equal(ctrl.K_D, unfitted)
     given = RobustFEL(robot, dt=1e-3, K_D=unfitted)
     given.step(0.0, q0, v0, q_d, v_d, a_d)
     np.testing.assert_array_equal(given.K_D, unfitted)
+
+
+@pytest.mark.parametrize("dt", [1e-3, 2e-3, 4e-3])
+def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
+    tmp_path: Path, dt: float
+) -> None:
+    """The coupling A, the median over the sampled poses of lambda_max(M^-1 diag m)
+    (eigenvalues of M^-1 diag m by numpy), is what decides the inertia-shaped K_D, at any dt:
+    the registered arms (A <= 16) keep the diagonal default even where a 500 or 250 Hz loop
+    lowers their kappa (the Panda: 41 /s at 2 ms), the 5- and 12-joint chains (A >= 50) do
+    not."""
+    from rfel_pin.controllers.defaults import COUPLING_LIMIT
+    from rfel_pin.loading import list_robots
+
+    robots = {name: load_robot(name) for name in list_robots()}
+    for n in (5, 12):
+        robots[f"chain{n}"] = _load(tmp_path, f"chain{n}", um.continuous_chain(n))
+    for name, robot in robots.items():
+        sc = robot_scales(robot, dt)
+        a = np.median(
+            [
+                np.linalg.eigvals(np.linalg.solve(m, np.diag(sc.m))).real.max()
+                for m in sc.mass_samples
+            ]
+        )
+        assert sc.coupling == pytest.approx(a, rel=1e-9), name
+        chain = name.startswith("chain")
+        assert sc.coupled is chain and (a > 50 if chain else a < COUPLING_LIMIT / 1.5), (name, a)
+
+
+def test_default_diagonal_damping_is_lowered_to_the_budget_at_the_start_pose(
+    tmp_path: Path,
+) -> None:
+    """Where M is not too coupled for the diagonal default (here: the chain's scales told
+    so), RobustFEL lowers it at the first step until dt lambda_max(M(q0)^-1 K_D) (numpy) is
+    KD_BUDGET at the start pose, when it was more; the chain at the circle's start has 1.59."""
+    import dataclasses
+
+    robot = _load(tmp_path, "chain12", um.continuous_chain(12))
+    traj = CircleTrajectory(robot)
+    q0, v0 = traj.q_start, np.zeros(robot.nv)
+    q_d, v_d, a_d = traj.sample(0.0)
+    ctrl = RobustFEL(robot, dt=1e-3)
+    ctrl.scales = dataclasses.replace(ctrl.scales, coupling=1.0)
+    assert not ctrl.scales.coupled
+    unfitted = ctrl.K_D.copy()
+
+    def share(k_d: np.ndarray) -> float:
+        return 1e-3 * float(np.linalg.eigvals(np.linalg.solve(_crba(robot, q0), k_d)).real.max())
+
+    assert share(unfitted) > KD_BUDGET
+    ctrl.step(0.0, q0, v0, q_d, v_d, a_d)
+    assert share(ctrl.K_D) == pytest.approx(KD_BUDGET, rel=1e-9)
+    np.testing.assert_allclose(ctrl.K_D * share(unfitted), unfitted * KD_BUDGET, rtol=1e-9)
 
 
 def test_heavy_arm_tracks(tmp_path: Path, no_fixed_divergence_limit: None) -> None:
@@ -326,15 +405,10 @@ def test_computed_torque_gains_are_not_cut_on_a_coupled_chain(tmp_path: Path) ->
     assert result.metrics()["rms_cart_last"] < 0.1e-3
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known miss (docs/urdf.md): the 12-joint chain under +-20 % parameters and "
-    "friction, 33.5 mm under RobustFEL's defaults against computed torque's 2.54 mm; "
-    "K_D's diagonal shape starves the heavy modes (benchmarks/results/chain_robustness.md)",
-)
 def test_twelve_joint_chain_meets_the_robustness_criterion(tmp_path: Path) -> None:
     """Issue 13's criterion under +-20 % parameters and friction: <= 1 mm and <= half of
-    computed torque's in the same scenario."""
+    computed torque's in the same scenario (0.84 against 2.54 mm measured; 33.5 mm when the
+    default K_D stayed diagonal, benchmarks/results/chain_robustness.md)."""
     robot = _load(tmp_path, "chain12", um.continuous_chain(12))
     rms = {}
     for ctrl in (RobustFEL(robot, dt=1e-3), ComputedTorque(robot, dt=1e-3)):

@@ -16,7 +16,11 @@ by the sampling rate:
   ``kappa dt`` many times, so ``kappa`` is lowered until the median over the sampled
   configurations of ``dt lambda_max(M^-1 K_D)`` is at most ``KD_BUDGET = 1``: half of the
   loop's stability limit 2, the other half being left to the robust term
-  (:func:`robust_gain_cap`);
+  (:func:`robust_gain_cap`).  The factor is ``A kappa dt`` with the *coupling* ``A`` = the
+  median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``; real arms up to about 16,
+  continuous chains 53 to 420).  Beyond ``COUPLING_LIMIT = 30`` a diagonal gain fits only at a
+  ``kappa`` that starves the chain's heavy modes, and RobustFEL's default takes the inertia's
+  shape at its first step instead (:func:`start_damping`, docs/math.md §9.18);
 * ``lambda = min(40, 0.1 / dt)`` [1/s] — ``Lambda = lambda I``: the error filter's corner
   at 2/3 of ``kappa``'s own sampling cap ``0.15 / dt``, so ``lambda <= 2 kappa / 3`` at any
   period down to 400 Hz (``0.04 / dt`` before: at 500 Hz it halved ``lambda`` to 20 /s for no
@@ -54,6 +58,11 @@ class RobotScales:
         lam: ``Lambda`` scalar [1/s].
         tau_scale: gravity torque scale [N m].
         mass_samples: ``M(q)`` at the configurations the scales were taken from.
+        bandwidth: the sampling bandwidth ``min(60, 0.15 / dt)`` [1/s], ``kappa`` before a
+            coupled ``M`` lowered it (:func:`sampling_bandwidth`); ``nan``: not given.
+        coupling: ``A``, the median over ``mass_samples`` of ``lambda_max(M^-1 diag m)``
+            (dimensionless, 1 on a diagonal ``M``): a diagonal ``K_D``'s sampled share is
+            ``A kappa dt``.
     """
 
     m: FloatArray
@@ -61,6 +70,13 @@ class RobotScales:
     lam: float
     tau_scale: float
     mass_samples: tuple[FloatArray, ...] = ()
+    bandwidth: float = float("nan")
+    coupling: float = 1.0
+
+    @property
+    def coupled(self) -> bool:
+        """Whether ``M`` is too coupled for a diagonal ``K_D`` (``coupling > COUPLING_LIMIT``)."""
+        return self.coupling > COUPLING_LIMIT
 
     @property
     def P(self) -> FloatArray:
@@ -102,6 +118,7 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
     mdiag = np.minimum(np.maximum(raw, 1e-3 * raw.max()), raw * RAISE_BUDGET / (kappa * dt))
     # the coupled sampled-loop number dt lambda_max(M^-1 K_D) (module docstring)
     coupled = float(np.median([sampled_gain(m, kappa * mdiag, dt) for m in masses]))
+    coupling = coupled / (kappa * dt)  # A: the factor over a diagonal M's kappa dt
     if coupled > KD_BUDGET:
         kappa *= KD_BUDGET / coupled
     g = max(float(np.abs(robot.gravity(q)).max()) for q in qs)
@@ -112,6 +129,8 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
         lam=min(40.0, 0.1 / dt),
         tau_scale=tau_scale,
         mass_samples=masses,
+        bandwidth=sampling_bandwidth(dt),
+        coupling=coupling,
     )
 
 
@@ -119,11 +138,41 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
 #: median over sampled configurations of ``dt lambda_max(M^-1 K_D)`` at most this.
 KD_BUDGET = 1.0
 
+#: The coupling ``A`` (:attr:`RobotScales.coupling`) beyond which RobustFEL's default ``K_D``
+#: takes the inertia's shape (:func:`start_damping`).  Measured medians (docs/math.md §9.18):
+#: the registered arms and the corpus's up to 15.7 (xArm 7), continuous chains of 5 to 12
+#: joints 53 to 420; at dt = 1 ms a diagonal fits without lowering ``kappa`` up to 16.7.
+COUPLING_LIMIT = 30.0
+
 #: A light joint's inertia scale is raised (towards 1e-3 of the heaviest) only while its own
 #: number ``kappa dt m_i / M_ii`` stays at most this: the learned model's ``M_hat Lambda edot``
 #: (through ``a_r``) also acts on the light joint's ``s`` at the sampling rate, and grows when
 #: adaptation overestimates its inertia (pybullet's xArm 6 wrist: 20 times after 7 s).
 RAISE_BUDGET = 0.5
+
+
+def start_damping(
+    scales: RobotScales, K_D: FloatArray, M_start: FloatArray, dt: float
+) -> FloatArray:
+    """RobustFEL's default ``K_D`` fitted to the start pose, ``M_start = M(q0)`` [kg m^2]
+    (nv, nv), at its first step (docs/math.md §9.18) [N m s/rad], (nv, nv).
+
+    * The diagonal default ``K_D = kappa diag(m)`` is kept, lowered by ``KD_BUDGET / share``
+      when its share ``dt lambda_max(M_start^-1 K_D)`` at ``q0`` exceeds ``KD_BUDGET`` (a
+      pose lighter than the median, Baxter's right arm at the circle: 2.15).
+    * Unless ``M`` is too coupled for a diagonal gain (:attr:`RobotScales.coupled`): its
+      light relative modes then take the budget, ``kappa`` is lowered, and the heavy
+      whole-chain modes get about 1 /s (the 12-joint chain: 0.87 to 1000 /s).  The default is
+      then ``bandwidth M_start``: at ``q0`` every mode of ``s`` decays at the sampling
+      bandwidth, a share ``bandwidth dt <= 0.15``.
+
+    Either way ``K_D`` is a constant SPD matrix from the first step on.  Returns ``K_D``
+    itself when it is kept unchanged.
+    """
+    if scales.coupled:
+        return scales.bandwidth * 0.5 * (M_start + M_start.T)
+    share = sampled_gain(M_start, K_D, dt)
+    return K_D * (KD_BUDGET / share) if share > KD_BUDGET else K_D
 
 
 def sampled_gain(m: FloatArray, k: FloatArray, dt: float) -> float:
@@ -164,9 +213,14 @@ def inverse_inertia_bound(P: FloatArray, masses: tuple[FloatArray, ...]) -> floa
 
 
 def default_adaptation_gain(
-    robot: Robot, basis: Basis, scales: RobotScales, q_ref: FloatArray | None = None
+    robot: Robot,
+    basis: Basis,
+    scales: RobotScales,
+    q_ref: FloatArray | None = None,
+    kappa: float | None = None,
 ) -> float:
-    """Scalar ``Gamma`` making the adaptation loop oscillate near ``kappa / 3`` (module doc)."""
+    """Scalar ``Gamma`` making the adaptation loop oscillate near ``kappa / 3`` (module doc);
+    ``kappa`` defaults to ``scales.kappa``, the bandwidth of the diagonal ``K_D``."""
     q = robot.neutral() if q_ref is None else np.asarray(q_ref, dtype=float)
     n = robot.nv
     zero = np.zeros(n)
@@ -179,7 +233,8 @@ def default_adaptation_gain(
         gram += y_k @ y_k.T
     m_inv = np.linalg.inv(robot.mass_matrix(q))
     lam_max = float(np.max(np.abs(np.linalg.eigvals(m_inv @ gram))))
-    return (scales.kappa / 3.0) ** 2 / max(lam_max, 1e-12)
+    kappa = scales.kappa if kappa is None else kappa
+    return (kappa / 3.0) ** 2 / max(lam_max, 1e-12)
 
 
 def _require_positive_definite(robot: Robot, masses: tuple[FloatArray, ...]) -> None:

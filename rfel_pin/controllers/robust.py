@@ -14,7 +14,7 @@ from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import MissingDependency, UnknownName
 from ..robot import Robot
-from .defaults import KD_BUDGET, inverse_inertia_bound, sampled_gain
+from .defaults import default_adaptation_gain, inverse_inertia_bound, sampled_gain, start_damping
 from .gains import Gain
 from .learning import SlotineLiController
 from .robust_terms import bound_estimate, bound_regressor, damping_share, robust_term
@@ -80,14 +80,11 @@ class RobustFEL(SlotineLiController):
     joint's robust torque with its inertia.
 
     **Saturation.**  While the actuators clip the torque (reported through
-    :meth:`~rfel_pin.controllers.Controller.report_saturation`), the laws (20) and (28) are
-    not integrated, for ``theta_hat`` and ``a_hat`` alike: the Lyapunov argument (22)-(27)
-    does not hold while the input is clipped, and the error then reflects the actuator, not
-    the model, so integrating it winds both estimates up (``rho_hat`` grows, the command
-    saturates harder).  Instead both estimates relax towards ``theta0`` and ``a0`` at
-    ``saturation_relax`` (100 /s by default), which undoes a wrong model that is itself
-    holding the actuators at their limits; see ``report_saturation`` for the measurements
-    behind this choice.
+    :meth:`~rfel_pin.controllers.Controller.report_saturation`), (20) and (28) are not
+    integrated: (22)-(27) do not hold while the input is clipped, and the error then reflects
+    the actuator, not the model, so both estimates would wind up.  Instead they relax towards
+    ``theta0`` and ``a0`` at ``saturation_relax`` (100 /s), which undoes a wrong model that is
+    itself holding the actuators at their limits (measurements: ``report_saturation``).
 
     **Deviations (optional, documented).**  ``Phi_min`` floors the boundary layer.  With
     ``sampled_boundary=True`` (default) the layer is also kept wide enough that its gain ``k =
@@ -126,13 +123,15 @@ class RobustFEL(SlotineLiController):
     * ``regressor="hybrid"`` (docs/math.md §9.17) adds ``k M0(q_d) Lambda edot`` to the torque,
       the velocity error's share of ``M a_r`` through the URDF's inertia ``M0``, ``k = max(0,
       1 - noise_width w / ||edot||_P)`` (:func:`damping_share`): zero inside the noise band.
-      It damps a coupled chain's heavy mode (a 12-joint chain: 0.165 mm, 2.66 without).  The
-      learned inertia, never kept positive definite, made it a negative damping on the Panda;
-      ``"desired"`` is ``k = 0``.
+      Under a diagonal ``K_D`` it damps a coupled chain's heavy mode (0.165 mm, 2.66
+      without).  The learned inertia, never kept positive definite, made it a negative
+      damping on the Panda; ``"desired"`` is ``k = 0``.
     * ``sigma_noise=0.01``: inside the noise band the weights also leak towards ``theta0``
       (:meth:`leak_weights`, docs/math.md §9.19): the noise's bias over a period otherwise
       makes them drift.
-    * The default ``K_D`` is fitted to the start pose's sampled loop (:meth:`fit_damping`).
+    * The default ``K_D`` is fitted to the start pose (:meth:`fit_damping`): lowered to the
+      sampled loop's budget there, or on a continuous chain ``60 M(q0)`` with ``Gamma`` at
+      60 /s (docs/math.md §9.18).
 
     ``RobustFEL(regressor="measured", noise_width=0)`` is the controller before issue 14.
 
@@ -211,6 +210,8 @@ class RobustFEL(SlotineLiController):
             sigma_theta=sigma_theta,
         )
         sc = self.scales
+        if Gamma is None and K_D is None and sc.coupled:  # K_D: bandwidth M(q0), fit_damping
+            self.Gamma = default_adaptation_gain(robot, self.basis, sc, kappa=sc.bandwidth)
         self.gamma = 2.0 * sc.tau_scale if gamma is None else gamma
         self.alpha = alpha
         self.Phi0 = Phi0
@@ -359,18 +360,14 @@ class RobustFEL(SlotineLiController):
         self.theta_hat = self.theta_hat - self.dt * step
 
     def fit_damping(self) -> None:
-        """Lower the default ``K_D`` at the first step until ``dt lambda_max(M(q0)^-1 K_D) <=
-        KD_BUDGET`` at the start pose ``q0`` (docs/math.md §9.18).
-
-        The default is sized on the median over sampled poses (defaults.py); on a pose whose
-        coupled ``M`` is lighter than the median (Baxter's right arm at the circle: 2.15) the
-        sampled loop of ``s`` under ``K_D`` alone is unstable.  A ``K_D`` given by the user
-        (or assigned later) is left as it is; :meth:`reset` restores the unfitted default.
-        """
-        if self._kd_fitted is None or self.K_D is not self._kd_fitted:
+        """Fit the default ``K_D`` to ``M(q0)`` at the first step (docs/math.md §9.18,
+        :func:`~rfel_pin.controllers.defaults.start_damping`); a ``K_D`` given by the user (or
+        assigned later) is kept.  :meth:`reset` restores the unfitted default."""
+        if self._kd_fitted is None or self.K_D is not self._kd_fitted or self.M_start is None:
             return
-        if self._kd_share > KD_BUDGET:
-            self.K_D = self.K_D * (KD_BUDGET / self._kd_share)  # re-derives the cap's share
+        fitted = start_damping(self.scales, self.K_D, self.M_start, self.dt)
+        if fitted is not self.K_D:
+            self.K_D = fitted  # re-derives the cap's share
             self._kd_fitted = self.K_D
 
     def _compiled_step(
