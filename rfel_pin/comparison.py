@@ -80,7 +80,8 @@ def default_trajectory(robot: Robot, kind: str = "circle") -> Trajectory:
             (:class:`~rfel_pin.trajectories.CircleTrajectory`; an arm whose end effector
             cannot follow a circle, e.g. one joint, raises
             :class:`~rfel_pin.exceptions.UnreachableTrajectory`).  ``"joint"``: every joint
-            swings about the middle of its limits, where the run starts
+            swings about a well-conditioned posture, where the run starts: the middle of the
+            limits unless the arm is almost inertia-free there in some direction
             (:meth:`JointTrajectory.sinusoid <rfel_pin.trajectories.JointTrajectory.sinusoid>`
             with its defaults: 0.5 Hz, at most 0.2 rad), for any arm.
 

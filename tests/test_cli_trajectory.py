@@ -59,7 +59,8 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
 # ---------------------------------------------------------------------- the trajectory
 def test_default_joint_sinusoid_swings_about_the_start_within_the_limits(tmp_path: Path) -> None:
     """The default amplitude is 0.2 rad (0.05 m prismatic), at most a tenth of the range and
-    half the velocity limit over 2 pi f: each joint's q_d(t) - q_d(0) = A sin(pi t)."""
+    half the velocity limit over 2 pi f: each joint's q_d(t) - q_d(0) = A sin(pi t), about
+    the default centre or a given q0."""
     bodies = [
         um.Body("wide"),  # range 5.6 rad: the cap, 0.2 rad
         um.Body("narrow", axis=(0.0, 1.0, 0.0), lower=-0.5, upper=0.5),  # 0.1 rad
@@ -72,9 +73,14 @@ def test_default_joint_sinusoid_swings_about_the_start_within_the_limits(tmp_pat
     assert traj.period == pytest.approx(2.0)
     ts = np.linspace(0.0, 2.0, 41)
     q_d = traj.sample_many(ts).q_d
-    np.testing.assert_allclose(q_d[0], (robot.lower_limit + robot.upper_limit) / 2, atol=1e-12)
     np.testing.assert_allclose(q_d - q_d[0], np.sin(math.pi * ts)[:, None] * expected, atol=1e-12)
     assert (q_d >= robot.lower_limit).all() and (q_d <= robot.upper_limit).all()
+    # the centre: the middle of the limits unless the arm is lighter there than elsewhere
+    # (tests/test_joint_default_pose.py); q0= sets it, with the same default amplitude
+    middle = (robot.lower_limit + robot.upper_limit) / 2
+    about_middle = JointTrajectory.sinusoid(robot, q0=middle).sample_many(ts).q_d
+    np.testing.assert_allclose(about_middle[0], middle, atol=1e-12)
+    np.testing.assert_allclose(about_middle - middle, q_d - q_d[0], atol=1e-12)
     np.testing.assert_allclose(
         JointTrajectory.sinusoid(robot, amplitude=0.05).sample(0.5).q_d - q_d[0], 0.05
     )

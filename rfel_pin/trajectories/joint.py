@@ -13,7 +13,16 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..exceptions import InvalidInput, NonFiniteInput, ShapeError
 from ..robot import Robot
-from ._kinematics import configuration, dof_limits, is_prismatic, middle_configuration
+from ._kinematics import (
+    MAX_RANGE,
+    N_CANDIDATES,
+    POSTURE_MARGIN,
+    DofLimits,
+    configuration,
+    dof_limits,
+    is_prismatic,
+    middle_configuration,
+)
 from .base import Trajectory, TrajectorySample, check_time, check_times
 
 #: Default finite-difference step [s] for a missing ``v_fn`` (and ``a_fn`` given ``v_fn``).
@@ -26,6 +35,10 @@ FD_STEP = 1e-4
 SINUSOID_FREQUENCY = 0.5
 SINUSOID_AMPLITUDE = 0.2
 SINUSOID_AMPLITUDE_PRISMATIC = 0.05
+
+#: :func:`default_centre` keeps the middle of the limits when its score is at least this
+#: share of the best candidate's (the circle's rule for its natural postures).
+NATURAL_SHARE = 0.75
 
 TimeFunction = Callable[[float], Any]
 
@@ -98,15 +111,19 @@ class JointTrajectory(Trajectory):
         the defaults it suits any arm, one joint or many (``rfel-pin simulate ARM
         --trajectory joint``): every joint swings at 0.5 Hz by at most 0.2 rad (0.05 m for
         a prismatic joint), a tenth of its range and half its velocity limit over
-        ``2 pi f``.
+        ``2 pi f``, about a posture where the arm has no almost inertia-free mode
+        (:func:`default_centre`: the middle of the limits unless the arm is much lighter
+        there than elsewhere, as the Kinova standing straight up with three joint axes
+        lined up; then the best of seeded postures, the swing kept inside the limits).
 
         Args:
             robot: the robot.
             amplitude: ``A`` [rad or m], >= 0, a scalar or one per joint (``(nv,)``);
                 ``None``: the default above.
             frequency: ``f`` [Hz], > 0, a scalar or one per joint.
-            q0: centre configuration; defaults to the middle of the joint limits (neutral for
-                continuous and unbounded joints).
+            q0: centre configuration; ``None``: :func:`default_centre` (the middle of the
+                joint limits, neutral for continuous and unbounded joints, when it is well
+                conditioned), or the middle of the limits for a swing too wide about it.
 
         The period is ``1 / f`` when all frequencies are equal, else ``None``.
 
@@ -126,21 +143,23 @@ class JointTrajectory(Trajectory):
             i = int(np.flatnonzero(freq <= 0)[0])
             raise InvalidInput(f"frequency must be > 0 [Hz]; got {freq[i]} for joint {i}")
         model = robot.model
-        centre = (
-            middle_configuration(model) if q0 is None else configuration("q0", q0, robot).copy()
-        )
         limits = dof_limits(model)
-        if limits.names:
+        if q0 is not None:
+            centre = configuration("q0", q0, robot).copy()
+        else:
+            centre = default_centre(robot)
+            if _outside(limits, centre, amp).size:  # wider than the default swing: the middle
+                centre = middle_configuration(model)
+        bad = _outside(limits, centre, amp)
+        if bad.size:
+            i = int(bad[0])
             lo = centre[limits.q_index] - amp[limits.v_index]
             hi = centre[limits.q_index] + amp[limits.v_index]
-            bad = np.flatnonzero((lo < limits.lower) | (hi > limits.upper))
-            if bad.size:
-                i = int(bad[0])
-                raise InvalidInput(
-                    f"amplitude: joint {limits.names[i]!r} would move over [{lo[i]:.4g}, "
-                    f"{hi[i]:.4g}], outside its limits [{limits.lower[i]:.4g}, "
-                    f"{limits.upper[i]:.4g}]"
-                )
+            raise InvalidInput(
+                f"amplitude: joint {limits.names[i]!r} would move over [{lo[i]:.4g}, "
+                f"{hi[i]:.4g}], outside its limits [{limits.lower[i]:.4g}, "
+                f"{limits.upper[i]:.4g}]"
+            )
         omega = 2.0 * math.pi * freq
         vector_space = model.nq == model.nv
 
@@ -250,6 +269,95 @@ def _default_amplitude(robot: Robot, frequency: FloatArray) -> FloatArray:
         reach = np.where(np.isfinite(vmax) & (vmax > 0), 0.5 * vmax, np.inf)
         reach = reach / (2.0 * math.pi * np.abs(frequency))
     return np.minimum(amp, reach)
+
+
+def default_centre(robot: Robot) -> FloatArray:
+    """The default centre ``q0`` of :meth:`JointTrajectory.sinusoid`: a posture where the arm
+    is not unusually light in any direction of motion.
+
+    Default gains and the default scenario's friction are scaled to an arm's typical inertia
+    (the median of ``diag M`` over configurations); where one combination of joints is far
+    lighter than that, the sampled feedback is too stiff for it and the friction too strong
+    (the Kinova at the middle of its limits stands straight up with joints 1, 4 and 6 on one
+    axis: ``dt lambda_max(M^-1 K_D)`` of RobustFEL's default ``K_D`` is there above 2, the
+    limit of the held feedback alone; benchmarks/results/joint_default.md).
+
+    Candidates are the middle of the joint limits, neutral and :data:`N_CANDIDATES` seeded
+    postures within 40 % of each range about its middle (as the circle's,
+    :meth:`~rfel_pin.trajectories._kinematics.ArmKinematics.candidate_postures`), kept when
+    the default swing (the default amplitude at the default frequency) stays
+    :data:`POSTURE_MARGIN` of each range inside the limits.  Each is scored by the smallest
+    eigenvalue of ``S^-1/2 M(q0) S^-1/2`` (:func:`centre_scores`, ``S`` the median over the
+    candidates of ``diag M``): dimensionless, near 0 where the arm has an almost
+    inertia-free mode, 1 for uncoupled joints at their typical inertia.  The middle of the
+    limits is kept when it scores at least :data:`NATURAL_SHARE` of the best candidate (an
+    arm whose inertia does not depend on its posture keeps it), otherwise the best candidate
+    is the centre.  It depends on the robot only (seeded), not on the sinusoid's arguments.
+
+    Returns:
+        A configuration, shape ``(nq,)``; the middle of the limits when no candidate is kept.
+    """
+    middle = middle_configuration(robot.model)
+    postures = centre_candidates(robot)
+    if not postures:
+        return middle
+    scores = centre_scores(robot, postures)
+    best = int(np.argmax(scores))
+    if np.array_equal(postures[0], middle) and scores[0] >= NATURAL_SHARE * scores[best]:
+        return middle
+    return postures[best]
+
+
+def centre_candidates(robot: Robot) -> list[FloatArray]:
+    """The candidates of :func:`default_centre` whose default swing keeps
+    :data:`POSTURE_MARGIN` of each range inside the limits, the middle of the limits first."""
+    model, nv = robot.model, robot.nv
+    limits = dof_limits(model)
+    middle = np.zeros(nv)
+    half = np.full(nv, 0.4 * MAX_RANGE)
+    middle[limits.v_index] = limits.middle
+    half[limits.v_index] = 0.4 * limits.span
+    rng = np.random.default_rng(0)
+    deltas = [middle, np.zeros(nv)]
+    deltas += [middle + half * rng.uniform(-1.0, 1.0, nv) for _ in range(N_CANDIDATES)]
+    neutral = pin.neutral(model)
+    swing = _default_amplitude(robot, np.full(nv, SINUSOID_FREQUENCY))[limits.v_index]
+    swing = swing + POSTURE_MARGIN * limits.span
+    postures = []
+    for delta in deltas:
+        q = np.array(pin.integrate(model, neutral, delta))
+        values = q[limits.q_index]
+        if ((values - swing >= limits.lower) & (values + swing <= limits.upper)).all():
+            postures.append(q)
+    return postures
+
+
+def centre_scores(
+    robot: Robot, postures: list[FloatArray], at: list[FloatArray] | None = None
+) -> FloatArray:
+    """``lambda_min(S^-1/2 M(q) S^-1/2)`` at each ``q`` of ``at`` (default ``postures``), with
+    ``S`` the median of ``diag M`` over ``postures`` [kg m^2] (:func:`default_centre`)."""
+    model = robot.model
+    data = model.createData()
+
+    def mass(q: FloatArray) -> FloatArray:
+        upper = pin.crba(model, data, q)
+        return np.triu(upper) + np.triu(upper, 1).T
+
+    masses = [mass(q) for q in postures]
+    scale = np.median([np.diag(m) for m in masses], axis=0)  # S, (nv,) [kg m^2]
+    root = 1.0 / np.sqrt(np.maximum(scale, 1e-12 * scale.max()))
+    if at is not None:
+        masses = [mass(q) for q in at]
+    return np.array([np.linalg.eigvalsh(root[:, None] * m * root[None, :])[0] for m in masses])
+
+
+def _outside(limits: DofLimits, centre: FloatArray, amp: FloatArray) -> np.ndarray:
+    """Indices (into ``limits``) of the bounded joints the swing ``centre +- amp`` takes
+    outside their limits."""
+    lo = centre[limits.q_index] - amp[limits.v_index]
+    hi = centre[limits.q_index] + amp[limits.v_index]
+    return np.flatnonzero((lo < limits.lower) | (hi > limits.upper))
 
 
 def _per_joint(name: str, value: Any, nv: int) -> FloatArray:
