@@ -9,7 +9,8 @@ Two studies, RobustFEL and the other controllers with their default gains, ``dt 
   forward kinematics of every sample included), best of ``--repeat`` runs, the runs of
   all cases interleaved;
 * **DOF** — every model of :data:`common.MODELS` tracking a joint-space sinusoid
-  (``JointTrajectory.sinusoid``, 0.05 rad at 0.5 Hz around the middle of the limits) under
+  (``JointTrajectory.sinusoid``, 0.05 rad at 0.5 Hz around its default centre; the published
+  DOF rows ran about the middle of the limits, the default centre then) under
   ``robustness_scenario()``, for ``--dof-duration`` seconds.
 
 The **floor** of a step is what no simulator can skip: the ``4 x substeps`` forward-dynamics

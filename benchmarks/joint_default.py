@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 import rfel_pin
-from rfel_pin import JointTrajectory, list_robots, load_robot
+from rfel_pin import JointTrajectory, RobustFEL, list_robots, load_robot
 from rfel_pin.comparison import run_controller
 from rfel_pin.controllers import make_controller
 from rfel_pin.controllers.defaults import sampled_gain
@@ -86,7 +86,7 @@ def main() -> None:
                 assert again == cells, (name, label, cells, again)
             rows.append(f"| {name} | {label} | {cells[0]} | {cells[1]} |")
         score_before, score_after = scores(robot, q_before, q_after)
-        k_d = np.diag(np.asarray(make_controller("robust_fel", robot, dt=1e-3).K_D))
+        k_d = np.diag(np.asarray(RobustFEL(robot, dt=1e-3).K_D))  # the unfitted default
         loop = [sampled_gain(robot.mass_matrix(q), k_d, 1e-3) for q in (q_before, q_after)]
         moved = "same" if np.allclose(q_before, q_after) else "moved"
         centres.append(

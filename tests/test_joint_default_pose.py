@@ -23,6 +23,7 @@ from rfel_pin.comparison import default_trajectory, run_controller
 from rfel_pin.controllers import make_controller
 from rfel_pin.robot import Robot
 from rfel_pin.simulation.scenario import default_scenario
+from rfel_pin.trajectories._kinematics import middle_configuration
 
 #: The Kinova's old centre, the middle of its limits: continuous joints 1, 4, 6 at 0
 #: (cos, sin) = (1, 0); joints 2, 3, 5 at the middle of [0.82, 5.46], [0.33, 5.95],
@@ -131,3 +132,23 @@ def test_kinova_robust_fel_beats_computed_torque_on_the_default_sinusoid(kinova:
         result = run_controller(kinova, controller, scenario, trajectory=traj, duration=4.0)
         rms[name] = result.metrics()["rms_joint_last"]
     assert rms["robust_fel"] < TRACKED < rms["computed_torque"]
+
+
+def test_the_kinova_rows_of_the_joint_default_table_are_a_fresh_run(kinova: Robot) -> None:
+    """benchmarks/results/joint_default.md (``python benchmarks/joint_default.py``): a fresh
+    10 s run of the Kinova's default joint sinusoid gives the table's RobustFEL and computed
+    torque cells, before (about the middle of the limits) and after (the default centre)."""
+    import re
+    from pathlib import Path
+
+    table = (Path(__file__).parents[1] / "benchmarks/results/joint_default.md").read_text()
+    middle = JointTrajectory.sinusoid(kinova, q0=middle_configuration(kinova.model))
+    for label, name in (("RobustFEL", "robust_fel"), ("ComputedTorque", "computed_torque")):
+        row = re.search(rf"^\| kinova \| {label} \| ([0-9.]+) \| ([0-9.]+) \|$", table, re.M)
+        assert row is not None, label
+        after = JointTrajectory.sinusoid(kinova)
+        for cell, trajectory in zip(row.groups(), (middle, after), strict=True):
+            scenario = default_scenario(kinova)
+            ctrl = make_controller(name, kinova, dt=scenario.dt)
+            result = run_controller(kinova, ctrl, scenario, trajectory=trajectory, duration=10.0)
+            assert f"{1e3 * result.metrics()['rms_joint_last']:.3f}" == cell, (label, cell)

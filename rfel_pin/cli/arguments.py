@@ -147,8 +147,8 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         choices=TRAJECTORIES,
         default="circle",
         help="what the arm tracks: circle (the paper's for twolink, else a circle where the "
-        "arm is well conditioned) or joint (every joint swings about the middle of its "
-        "limits at 0.5 Hz by at most 0.2 rad: any arm, one joint too; default: circle)",
+        "arm is well conditioned) or joint (every joint swings about a well-conditioned "
+        "posture at 0.5 Hz by at most 0.2 rad: any arm, one joint too; default: circle)",
     )
     p.add_argument(
         "--duration",

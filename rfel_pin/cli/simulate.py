@@ -43,8 +43,9 @@ _EPILOG = """examples:
 
 The trajectory is the paper's circle, eq. (36), for twolink and otherwise a default circle
 where the arm is well conditioned (see CircleTrajectory); --trajectory joint swings every
-joint about the middle of its limits instead (JointTrajectory.sinusoid), for any arm,
-one joint too; its errors are joint errors (no Cartesian target).  twolink runs the paper's plant
+joint about a well-conditioned posture instead (the middle of its limits unless the arm is
+almost inertia-free there; JointTrajectory.sinusoid), for any arm, one joint too; its
+errors are joint errors (no Cartesian target).  twolink runs the paper's plant
 (F_v = 2 N m s/rad, F_c = 1.5 N m, d(t) = [2 sin 3t, cos 5t] N m); other arms get the friction
 of robustness_scenario(), scaled to each joint, without its parameter errors, and with
 --disturbance sinusoids of 2 % of their effort limits.

@@ -337,18 +337,11 @@ def centre_scores(
 ) -> FloatArray:
     """``lambda_min(S^-1/2 M(q) S^-1/2)`` at each ``q`` of ``at`` (default ``postures``), with
     ``S`` the median of ``diag M`` over ``postures`` [kg m^2] (:func:`default_centre`)."""
-    model = robot.model
-    data = model.createData()
-
-    def mass(q: FloatArray) -> FloatArray:
-        upper = pin.crba(model, data, q)
-        return np.triu(upper) + np.triu(upper, 1).T
-
-    masses = [mass(q) for q in postures]
+    masses = [robot.mass_matrix(q) for q in postures]
     scale = np.median([np.diag(m) for m in masses], axis=0)  # S, (nv,) [kg m^2]
     root = 1.0 / np.sqrt(np.maximum(scale, 1e-12 * scale.max()))
     if at is not None:
-        masses = [mass(q) for q in at]
+        masses = [robot.mass_matrix(q) for q in at]
     return np.array([np.linalg.eigvalsh(root[:, None] * m * root[None, :])[0] for m in masses])
 
 
