@@ -10,6 +10,7 @@ Usage::
 
     python benchmarks/urdf_corpus.py --out docs/urdf_corpus.md      # the whole table
     python benchmarks/urdf_corpus.py --only pendulum5 --duration 4  # a subset, quicker
+    python benchmarks/urdf_corpus.py --coupling   # each URDF's coupling A (no simulation)
 
 Packages: ``pybullet`` (its ``pybullet_data``) and ``example-robot-data`` (its arms beyond
 the registry's), both in the ``test`` extra.
@@ -189,6 +190,30 @@ def blowup_numbers(dt: float = 1e-3) -> dict[str, float]:
     }
 
 
+def coupling(entries: tuple[Entry, ...], dt: float = 1e-3) -> list[str]:
+    """``URDF  A  kappa`` per entry: the coupling ``A`` (``RobotScales.coupling``, the median of
+    ``lambda_max(M^-1 diag m)``) that decides RobustFEL's inertia-shaped ``K_D`` above
+    ``COUPLING_LIMIT`` (docs/math.md §9.18), and the diagonal's ``kappa`` at ``dt``."""
+    from rfel_pin.controllers.defaults import COUPLING_LIMIT, robot_scales
+
+    lines = []
+    for entry in entries:
+        name = entry.path + (f" (ee_frame={entry.ee_frame!r})" if entry.ee_frame else "")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                robot = load_robot(
+                    package_folder(entry.package) / entry.path, ee_frame=entry.ee_frame
+                )
+            sc = robot_scales(robot, dt)
+        except RfelError as exc:
+            lines.append(f"{name:70s} refused: {type(exc).__name__}")
+            continue
+        shape = "inertia-shaped" if sc.coupling > COUPLING_LIMIT else "diagonal"
+        lines.append(f"{name:70s} A {sc.coupling:7.2f}  kappa {sc.kappa:5.1f} /s  {shape}")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line: see the module docstring."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -198,7 +223,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--blowup", action="store_true", help="print the continuous chain's sampled-loop shares"
     )
+    parser.add_argument(
+        "--coupling", action="store_true", help="print each URDF's coupling A (docs/math.md §9.18)"
+    )
     args = parser.parse_args(argv)
+    if args.coupling:
+        print("\n".join(coupling(CORPUS)))
+        return 0
     if args.blowup:
         for key, value in blowup_numbers().items():
             print(f"{key:20s} {value:.2f}")

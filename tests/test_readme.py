@@ -47,3 +47,23 @@ def test_readme_speed_figures_are_the_committed_benchmark_run() -> None:
         f"{step['panda', 'new'][1]})"
     )
     assert quoted in readme
+
+
+def test_readme_real_time_factors_are_the_committed_run_all() -> None:
+    """The README's sentence on benchmarks/RESULTS.md (the output of run_all.py) quotes its
+    targets table: the two real-time factors' medians and the sweep's speed-up, as rounded."""
+    root = Path(__file__).resolve().parents[1]
+    readme = " ".join((root / "README.md").read_text(encoding="utf-8").split())
+    results = (root / "benchmarks/RESULTS.md").read_text(encoding="utf-8")
+    median = {
+        (m[1], m[2]): float(m[3])
+        for m in re.finditer(r"^\| ([^|]+?) \| (\w+) \| [<>]= [\d.]+ \| ([\d.]+) \|", results, re.M)
+    }  # fmt: skip
+    rtf = "real-time factor of simulate(), RobustFEL"
+    quoted = (
+        f"`simulate()` runs RobustFEL at {median[rtf, 'twolink']:.1f} times real time on the "
+        f"two-link arm and {median[rtf, 'panda']:.1f} on the Panda"
+    )
+    assert quoted in readme
+    sweep = median["sweep throughput, 2 workers / fastest 1 worker", "twolink"]
+    assert f"the sweep's 2-worker speed-up ({sweep:.2f}x) is met" in readme

@@ -35,9 +35,12 @@ def no_fixed_divergence_limit(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(module, "DIVERGENCE_LIMIT", 1e9, raising=False)
 
 
-def test_continuous_chain_bound_does_not_blow_up(tmp_path: Path) -> None:
+@pytest.mark.parametrize("k_d", ["default", "diagonal"])
+def test_continuous_chain_bound_does_not_blow_up(tmp_path: Path, k_d: str) -> None:
     """On a 5-joint continuous chain (nominal plant, default circle and gains) RobustFEL's
-    bound rho_hat and layer Phi stay bounded and s does not flip sign every step.
+    bound rho_hat and layer Phi stay bounded and s does not flip sign every step: under the
+    default K_D (60 M(q0) there, docs/math.md §9.18) and under the diagonal ``kappa diag(m)``
+    given as the user's own, with kappa lowered for the coupled M (18.9 /s).
 
     Before the fix rho_hat went 6 -> 4e1 and Phi 0.2 -> 12 between 4.0 and 4.6 s (then to
     3e4 and 6e6) while e stayed near 1e-4 rad: K_D's share of the sampled loop
@@ -46,7 +49,10 @@ def test_continuous_chain_bound_does_not_blow_up(tmp_path: Path) -> None:
     with pytest.warns(ModelWarning, match="no <limit>"):
         robot = load_robot(um.write(tmp_path / "chain5.urdf", um.continuous_chain(5, False)))
     traj = CircleTrajectory(robot)
-    result = simulate(robot, RobustFEL(robot, dt=1e-3), traj, 5.0, on_divergence="stop")
+    sc = robot_scales(robot, 1e-3)
+    given = {} if k_d == "default" else {"K_D": sc.kappa * sc.m}
+    ctrl = RobustFEL(robot, dt=1e-3, **given)
+    result = simulate(robot, ctrl, traj, 5.0, on_divergence="stop")
     assert result.status == "completed"
     t, rho = result.t, result.rho_hat
     rho_2s = rho[np.searchsorted(t, 2.0)]

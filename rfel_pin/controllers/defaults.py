@@ -17,7 +17,7 @@ by the sampling rate:
   configurations of ``dt lambda_max(M^-1 K_D)`` is at most ``KD_BUDGET = 1``: half of the
   loop's stability limit 2, the other half being left to the robust term
   (:func:`robust_gain_cap`).  The factor is ``A kappa dt`` with the *coupling* ``A`` = the
-  median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``; real arms up to about 16,
+  median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``; real arms up to about 19,
   continuous chains 53 to 420).  Beyond ``COUPLING_LIMIT = 30`` a diagonal gain fits only at a
   ``kappa`` that starves the chain's heavy modes, and RobustFEL's default takes the inertia's
   shape at its first step instead (:func:`start_damping`, docs/math.md §9.18);
@@ -139,9 +139,10 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
 KD_BUDGET = 1.0
 
 #: The coupling ``A`` (:attr:`RobotScales.coupling`) beyond which RobustFEL's default ``K_D``
-#: takes the inertia's shape (:func:`start_damping`).  Measured medians (docs/math.md §9.18):
-#: the registered arms and the corpus's up to 15.7 (xArm 7), continuous chains of 5 to 12
-#: joints 53 to 420; at dt = 1 ms a diagonal fits without lowering ``kappa`` up to 16.7.
+#: takes the inertia's shape (:func:`start_damping`).  Measured (docs/math.md §9.18): the
+#: registered arms up to 15.7 (xArm 7), the other URDFs of docs/urdf_corpus.md up to 18.6,
+#: continuous chains of 5 to 12 joints 53 to 420; at dt = 1 ms a diagonal fits without
+#: lowering ``kappa`` up to 16.7.
 COUPLING_LIMIT = 30.0
 
 #: A light joint's inertia scale is raised (towards 1e-3 of the heaviest) only while its own
