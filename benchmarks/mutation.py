@@ -85,6 +85,7 @@ TWINNED = frozenset(
 COMPILED = "tests/test_compiled.py"
 #: tests added for claims this script found unguarded
 GUARD = "tests/test_mutation_guards.py"
+STRESS = "tests/test_urdf_stress.py"
 ROBUST = "rfel_pin/controllers/robust.py"
 TERMS = "rfel_pin/controllers/robust_terms.py"
 LEARNING = "rfel_pin/controllers/learning.py"
@@ -407,6 +408,35 @@ MUTANTS: tuple[Mutant, ...] = (
             CE_GAINS,
             f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",
         ),
+    ),
+    # ---- the default K_D of a coupled chain (docs/math.md §9.18)
+    M(
+        "start_damping keeps the diagonal on a coupled M",
+        "rfel_pin/controllers/defaults.py",
+        (r"    if scales\.coupled:\n        return scales\.bandwidth",),
+        "    if False:\n        return scales.bandwidth",
+        (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
+    ),
+    M(
+        "RobustFEL's Gamma at the lowered kappa on a coupled chain",
+        ROBUST,
+        (r"if Gamma is None and K_D is None and sc\.coupled:",),
+        "if False:",
+        (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
+    ),
+    M(
+        "coupling limit 30 -> 10",
+        "rfel_pin/controllers/defaults.py",
+        (r"^COUPLING_LIMIT = 30\.0$",),
+        "COUPLING_LIMIT = 10.0",
+        (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
+    ),
+    M(
+        "coupling A taken as the share A kappa dt",
+        "rfel_pin/controllers/defaults.py",
+        (r"coupling = coupled / \(kappa \* dt\)",),
+        "coupling = coupled",
+        (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
     ),
     # ---- options
     M(
