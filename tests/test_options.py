@@ -82,11 +82,13 @@ def _s(ctrl: RobustFEL, q_d: Any = Q_D, v_d: Any = V_D) -> np.ndarray:
     return (v_d - V) + _mat(ctrl.Lambda, 2) @ (q_d - Q)
 
 
-def test_phi_min_floors_the_boundary_layer(twolink: rp.Robot) -> None:
+@pytest.mark.parametrize("compiled", [False, None])
+def test_phi_min_floors_the_boundary_layer(twolink: rp.Robot, compiled: bool | None) -> None:
     """``Phi_min``: with ``rho_hat = a0 = 1`` and ``Phi(0) = 1e-3`` the first step is in the
     outer case of (19), ``tau_r = rho s / ||s||``; with ``Phi_min = 10`` the layer is 10 wide
-    and the inner case ``tau_r = rho^2 s / Phi_min`` applies."""
-    kw = {"a0": (1.0, 0.0, 0.0), "Phi0": 1e-3, "sampled_boundary": False}
+    and the inner case ``tau_r = rho^2 s / Phi_min`` applies.  Both the readable step
+    (``compiled=False``) and the default one."""
+    kw = {"a0": (1.0, 0.0, 0.0), "Phi0": 1e-3, "sampled_boundary": False, "compiled": compiled}
     s = _s(_robust_first_step(twolink, **kw))
     assert np.linalg.norm(s) < 10.0  # inner case of the floored layer
     floored = _robust_first_step(twolink, Phi_min=10.0, **kw)
