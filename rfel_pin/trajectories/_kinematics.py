@@ -120,6 +120,21 @@ def dof_limits(model: pin.Model) -> DofLimits:
     )
 
 
+def seeded_postures(model: pin.Model, limits: DofLimits) -> list[FloatArray]:
+    """The middle of the limits, neutral, then :data:`N_CANDIDATES` postures drawn (seed 0)
+    within 40 % of each range about its middle (:data:`MAX_RANGE` for an unbounded joint):
+    the candidates of the circle's reference posture and of the joint sinusoid's centre."""
+    rng = np.random.default_rng(0)
+    centre = np.zeros(model.nv)
+    half = np.full(model.nv, 0.4 * MAX_RANGE)
+    centre[limits.v_index] = limits.middle
+    half[limits.v_index] = 0.4 * limits.span
+    deltas = [centre, np.zeros(model.nv)]
+    deltas += [centre + half * rng.uniform(-1.0, 1.0, model.nv) for _ in range(N_CANDIDATES)]
+    neutral = pin.neutral(model)
+    return [np.array(pin.integrate(model, neutral, delta)) for delta in deltas]
+
+
 def middle_configuration(model: pin.Model) -> FloatArray:
     """Middle of the joint limits; neutral for continuous and unbounded joints."""
     limits = dof_limits(model)
@@ -385,25 +400,17 @@ class ArmKinematics:
         decreasing score.
         """
         model, limits = self.model, self.limits
-        rng = np.random.default_rng(0)
-        centre = np.zeros(model.nv)
-        half = np.full(model.nv, 0.4 * MAX_RANGE)
-        centre[limits.v_index] = limits.middle
-        half[limits.v_index] = 0.4 * limits.span
-        deltas = [centre, np.zeros(model.nv)]
-        deltas += [centre + half * rng.uniform(-1.0, 1.0, model.nv) for _ in range(N_CANDIDATES)]
+        postures = seeded_postures(model, limits)
         gravity = np.array(model.gravity.linear)
         up = -gravity / np.linalg.norm(gravity) if np.linalg.norm(gravity) > 0 else np.zeros(3)
-        neutral = pin.neutral(model)
         scored = []
-        for i, delta in enumerate(deltas):
-            q = np.array(pin.integrate(model, neutral, delta))
+        for i, q in enumerate(postures):
             if limits.violation(q, POSTURE_MARGIN) is None:
                 height = float(up @ (self.position(q) - self.base))
                 score = self.sigma_min(q) * self.inertia_conditioning(q)
                 scored.append((score, i, height >= 0.1 * self.reach, q))
         if not scored:
-            return [np.array(pin.integrate(model, neutral, centre))]
+            return [postures[0]]
         best = max(e[0] for e in scored)
 
         def rank(entry: tuple[float, int, bool, FloatArray]) -> tuple[bool, bool, float]:

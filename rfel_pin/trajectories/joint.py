@@ -14,14 +14,13 @@ from .._validation import FloatArray
 from ..exceptions import InvalidInput, NonFiniteInput, ShapeError
 from ..robot import Robot
 from ._kinematics import (
-    MAX_RANGE,
-    N_CANDIDATES,
     POSTURE_MARGIN,
     DofLimits,
     configuration,
     dof_limits,
     is_prismatic,
     middle_configuration,
+    seeded_postures,
 )
 from .base import Trajectory, TrajectorySample, check_time, check_times
 
@@ -282,10 +281,9 @@ def default_centre(robot: Robot) -> FloatArray:
     axis: ``dt lambda_max(M^-1 K_D)`` of RobustFEL's default ``K_D`` is there above 2, the
     limit of the held feedback alone; benchmarks/results/joint_default.md).
 
-    Candidates are the middle of the joint limits, neutral and :data:`N_CANDIDATES` seeded
-    postures within 40 % of each range about its middle (as the circle's,
-    :meth:`~rfel_pin.trajectories._kinematics.ArmKinematics.candidate_postures`), kept when
-    the default swing (the default amplitude at the default frequency) stays
+    Candidates are the middle of the joint limits, neutral and seeded postures, as the
+    circle's (:func:`~rfel_pin.trajectories._kinematics.seeded_postures`), kept when the
+    default swing (the default amplitude at the default frequency) stays
     :data:`POSTURE_MARGIN` of each range inside the limits.  Each is scored by the smallest
     eigenvalue of ``S^-1/2 M(q0) S^-1/2`` (:func:`centre_scores`, ``S`` the median over the
     candidates of ``diag M``): dimensionless, near 0 where the arm has an almost
@@ -311,21 +309,11 @@ def default_centre(robot: Robot) -> FloatArray:
 def centre_candidates(robot: Robot) -> list[FloatArray]:
     """The candidates of :func:`default_centre` whose default swing keeps
     :data:`POSTURE_MARGIN` of each range inside the limits, the middle of the limits first."""
-    model, nv = robot.model, robot.nv
-    limits = dof_limits(model)
-    middle = np.zeros(nv)
-    half = np.full(nv, 0.4 * MAX_RANGE)
-    middle[limits.v_index] = limits.middle
-    half[limits.v_index] = 0.4 * limits.span
-    rng = np.random.default_rng(0)
-    deltas = [middle, np.zeros(nv)]
-    deltas += [middle + half * rng.uniform(-1.0, 1.0, nv) for _ in range(N_CANDIDATES)]
-    neutral = pin.neutral(model)
-    swing = _default_amplitude(robot, np.full(nv, SINUSOID_FREQUENCY))[limits.v_index]
+    limits = dof_limits(robot.model)
+    swing = _default_amplitude(robot, np.full(robot.nv, SINUSOID_FREQUENCY))[limits.v_index]
     swing = swing + POSTURE_MARGIN * limits.span
     postures = []
-    for delta in deltas:
-        q = np.array(pin.integrate(model, neutral, delta))
+    for q in seeded_postures(robot.model, limits):
         values = q[limits.q_index]
         if ((values - swing >= limits.lower) & (values + swing <= limits.upper)).all():
             postures.append(q)
