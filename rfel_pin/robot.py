@@ -371,12 +371,6 @@ class Robot:
         w = friction_velocity_of(friction_velocity, v, v_r)
         return np.hstack([y, friction_columns(w, COULOMB_SMOOTHING)])
 
-    def mass_matrix_upper_unchecked(self, q: FloatArray) -> FloatArray:
-        """Pinocchio's ``crba`` in this robot's workspace: ``M(q)``'s upper triangle (the
-        lower one is not set), without input checks, for per-step code
-        (:func:`rfel_pin.compiled.upper_mat_vec`); the full matrix is :meth:`mass_matrix`."""
-        return pin.crba(self.model, self.data, q)
-
     def slotine_li_unchecked(
         self, data: pin.Data, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> FloatArray:

@@ -19,6 +19,17 @@ import pytest
 from rfel_pin import Robot
 from rfel_pin.bases import PinocchioBasis
 from rfel_pin.controllers import AdaptiveFEL, RobustFEL
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    BoundLeak,
+    DesiredRegressor,
+    HybridDamping,
+    LayerCap,
+    NoiseBand,
+    WeightedNorm,
+    WeightLeak,
+    replace,
+)
 from rfel_pin.robot import smooth_sign
 
 
@@ -33,6 +44,11 @@ def _inputs(robot: Robot, steps: int, seed: int = 0) -> list[tuple[np.ndarray, .
         v, v_d, a_d = (rng.standard_normal(robot.nv) * c for c in (0.3, 0.3, 1.0))
         rows.append((q, v, q_d, v_d, a_d))
     return rows
+
+
+def _part(ctrl, kind):  # type: ignore[no-untyped-def]
+    """The part of class ``kind`` of a RobustFEL, or None."""
+    return next((p for p in getattr(ctrl, "parts", ()) if isinstance(p, kind)), None)
 
 
 class _Reference:
@@ -52,10 +68,10 @@ class _Reference:
         c = self.c
         m = c.robot.mass_matrix(q if self.q0 is None else self.q0)
         m_inv = np.linalg.inv(m)
-        root = np.sqrt(np.diag(c.P))
-        lam = float(np.linalg.eigvalsh(root[:, None] * m_inv * root[None, :]).max())
+        lam = float(np.linalg.eigvals(m_inv @ c.P).real.max())  # = lambda_max(P^1/2 M^-1 P^1/2)
         kd_share = c.dt * float(np.linalg.eigvals(np.linalg.solve(m, c.K_D)).real.max())
-        c_eff = min(c.boundary_gain, max(1.5 - kd_share, 0.1 * c.boundary_gain))
+        gain = _part(c, LayerCap).gain
+        c_eff = min(gain, max(1.5 - kd_share, 0.1 * gain))
         return c.dt * lam / c_eff
 
     def regressor(self, q, v, v_r, a_r):  # type: ignore[no-untyped-def]
@@ -77,45 +93,51 @@ class _Reference:
         s = e_dot + c.Lambda @ e
         v_r = v_d + c.Lambda @ e
         a_r = a_d + c.Lambda @ e_dot
-        if isinstance(c, RobustFEL):
+        band_part = _part(c, NoiseBand)
+        width = band_part.width if band_part is not None else 0.0
+        w = 0.0
+        if band_part is not None:
             # noise level w = sqrt(nu / 2), nu the running mean of ||s_k - s_k-1||_P^2
             if self.s_last is not None:
                 ds = s - self.s_last
-                self.nu += (1 - math.exp(-c.dt / c.noise_window)) * (ds @ c.P @ ds - self.nu)
+                self.nu += (1 - math.exp(-c.dt / band_part.window)) * (ds @ c.P @ ds - self.nu)
             self.s_last = s
             w = math.sqrt(self.nu / 2)
-        if isinstance(c, RobustFEL) and c.regressor in ("desired", "hybrid"):
+        if _part(c, DesiredRegressor) is not None:
             y = self.regressor(q_d, v_d, v_d, a_d)  # the model on the desired trajectory
         else:
             y = self.regressor(q, v, v_r, a_r)
         tau = c.K_D @ s + y @ self.theta
-        if isinstance(c, RobustFEL) and c.regressor == "hybrid":
+        if _part(c, HybridDamping) is not None:
             # the damping share max(0, 1 - noise_width w / ||edot||_P) of M0(q_d) Lambda
             # edot, M0 the URDF's inertia (rnea's acceleration part); the law keeps y
             ned = math.sqrt(e_dot @ c.P @ e_dot)
-            share = max(0.0, 1.0 - c.noise_width * w / ned) if ned > 0 else 0.0
+            share = max(0.0, 1.0 - width * w / ned) if ned > 0 else 0.0
             zero = np.zeros(c.robot.nv)
             m0_lam_edot = c.robot.rnea(q_d, zero, c.Lambda @ e_dot) - c.robot.rnea(q_d, zero, zero)
             tau = tau + share * m0_lam_edot
         gamma = c.Gamma if isinstance(c.Gamma, float) else np.asarray(c.Gamma)
-        grad = y.T @ s - c.sigma_theta * (self.theta - c.theta0)
+        grad = y.T @ s - getattr(c, "sigma_theta", 0.0) * (self.theta - c.theta0)
         if isinstance(c, RobustFEL):
             eb = math.sqrt(e @ e + e_dot @ e_dot)
             rho = self.a_hat @ np.array([1.0, eb, eb * eb])
             ns = math.sqrt(s @ c.P @ s)
-            phi = max(self.Phi, c.Phi_min, rho * c.noise_width * w)
-            if c.sampled_boundary:
+            phi = max(self.Phi, rho * width * w)
+            if _part(c, LayerCap) is not None:
                 phi = max(phi, rho * rho * self.boundary_cap(q))
             k = rho / ns if rho * ns > phi else rho * rho / phi
             tau = tau + k * (c.P @ s)
-            ns_out = max(ns - c.noise_width * w, 0.0)  # the dead zone of the bound's law
-            a_dot = c.gamma * ns_out * np.array([1.0, eb, eb * eb]) - c.sigma * self.a_hat
-            self.a_hat = np.maximum(self.a_hat + c.dt * a_dot, 0.0)
+            ns_out = max(ns - width * w, 0.0)  # the dead zone of the bound's law
+            leak = _part(c, BoundLeak)
+            sigma = leak.sigma if leak is not None else 0.0
+            a_dot = c.gamma * ns_out * np.array([1.0, eb, eb * eb]) - sigma * self.a_hat
+            self.a_hat = self.a_hat + c.dt * a_dot
             self.Phi *= math.exp(-c.alpha * c.dt)
         self.theta = self.theta + c.dt * (gamma * grad if np.ndim(gamma) == 0 else gamma @ grad)
-        if isinstance(c, RobustFEL) and c.noise_width * w > 0:
-            # the weights' leak inside the noise band: sigma_noise min(1, band / ||s||_P)
-            rate = c.sigma_noise * (min(1.0, c.noise_width * w / ns) if ns > 0 else 1.0)
+        weight_leak = _part(c, WeightLeak)
+        if weight_leak is not None and width * w > 0:
+            # the weights' leak inside the noise band: sigma min(1, band / ||s||_P)
+            rate = weight_leak.sigma * (min(1.0, width * w / ns) if ns > 0 else 1.0)
             pull = rate * (self.theta - c.theta0)
             self.theta = self.theta - c.dt * (gamma * pull if np.ndim(gamma) == 0 else gamma @ pull)
         return tau
@@ -148,8 +170,8 @@ def test_default_step_equals_the_equations(
 
 
 def test_full_matrix_gains_equal_the_equations(cached_robot: Callable[[str], Robot]) -> None:
-    """Non-diagonal SPD Lambda, K_D, P, a matrix Gamma, a weight leak and measured-velocity
-    friction fold into the plan exactly as the matrix products they stand for."""
+    """Non-diagonal SPD Lambda, K_D, P, a matrix Gamma and measured-velocity friction enter
+    as the matrix products they stand for (the layer cap with the full P's lambda_max)."""
     robot = cached_robot("panda")
     n = robot.nv
     rng = np.random.default_rng(3)
@@ -166,9 +188,8 @@ def test_full_matrix_gains_equal_the_equations(cached_robot: Callable[[str], Rob
         basis=basis,
         Lambda=spd(20.0, n),
         K_D=spd(5.0, n),
-        P=spd(1.0, n),
         Gamma=spd(float(probe.Gamma), basis.p),
-        sigma_theta=0.5,
+        parts=replace(DEFAULT_PARTS, WeightedNorm(spd(1.0, n))),
     )
     assert _run_side_by_side(ctrl, _inputs(robot, 100, seed=1)) < 1e-10
 
@@ -183,7 +204,7 @@ def test_table1_basis_goes_through_its_own_regressor(
 
 
 def test_gains_changed_between_steps_take_effect(cached_robot: Callable[[str], Robot]) -> None:
-    """Assigning Lambda, K_D, P, Gamma, dt, sigma_theta, alpha or the basis's v_eps between
+    """Assigning Lambda, K_D, P, Gamma, dt, alpha or the basis's v_eps between
     steps takes effect: the torques follow the equations with the new values."""
     robot = cached_robot("panda")
     ctrl = RobustFEL(robot, dt=1e-3)
@@ -194,7 +215,6 @@ def test_gains_changed_between_steps_take_effect(cached_robot: Callable[[str], R
         30: lambda c: setattr(c, "P", np.eye(robot.nv)),
         40: lambda c: setattr(c, "Gamma", 3.0 * gamma),
         50: lambda c: setattr(c, "dt", 2e-3),
-        60: lambda c: setattr(c, "sigma_theta", 0.2),
         70: lambda c: setattr(c, "alpha", 3.0),
         80: lambda c: setattr(c.basis, "v_eps", 0.05),
     }

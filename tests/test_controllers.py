@@ -17,6 +17,13 @@ from rfel_pin.controllers import (
     RobustFEL,
     make_controller,
 )
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    DesiredRegressor,
+    HybridDamping,
+    LayerCap,
+    without,
+)
 from rfel_pin.exceptions import InvalidGain, InvalidInput, NonFiniteInput, ShapeError
 from rfel_pin.trajectories import CircleTrajectory
 
@@ -97,26 +104,29 @@ def test_adaptive_feedforward_is_exact_with_nominal_weights(twolink: rp.Robot) -
 
 
 def test_learning_law_matches_eq_20(twolink: rp.Robot) -> None:
-    """With regressor="measured", one step changes theta_hat by dt Gamma Y_SL^T s (eq. 20)."""
-    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, regressor="measured")
+    """Without DesiredRegressor, one step changes theta_hat by dt Gamma Y_SL^T s (eq. 20)."""
+    measured = without(DEFAULT_PARTS, DesiredRegressor, HybridDamping)
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, parts=measured)
     q, v, q_d, v_d, a_d = _state(twolink, 7)
     before = ctrl.theta_hat.copy()
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
-    y = twolink.slotine_li_regressor(q, v, ctrl.v_r, ctrl.a_r)
+    v_r, a_r = v_d + ctrl.Lambda @ ctrl.e, a_d + ctrl.Lambda @ ctrl.e_dot
+    y = twolink.slotine_li_regressor(q, v, v_r, a_r)
     np.testing.assert_allclose(ctrl.theta_hat - before, 1e-3 * 3.0 * y.T @ ctrl.s, atol=1e-12)
 
 
 def test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band(
     twolink: rp.Robot,
 ) -> None:
-    """With regressor="hybrid" (the default), tau_pd = K_D s + k M0(q_d) Lambda edot, M0 the
+    """With HybridDamping (a default part), tau_pd = K_D s + k M0(q_d) Lambda edot, M0 the
     URDF's inertia, k = max(0, 1 - noise_width w / ||edot||_P); the model and the law stay
     on the desired trajectory: tau_nn = Y_d theta_hat and theta_hat changes by dt Gamma Y_d^T
     s, Y_d = Y_SL(q_d, v_d, v_d, a_d).  k = 1 at the first step (no noise measured yet); at the
     second, k from the noise level w the first change of s gives, w = sqrt(alpha ||ds||_P^2 /
     2) with alpha = 1 - exp(-dt / noise_window).  M0 Lambda edot is rnea's acceleration part
     here, rnea(q_d, 0, Lambda edot) - rnea(q_d, 0, 0)."""
-    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, regressor="hybrid")
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0)
+    width, window = 16.0, 0.05  # NoiseBand's defaults
     lam, zero = ctrl.Lambda, np.zeros(2)
     q, v, q_d, v_d, a_d = _state(twolink, 7)
     before = ctrl.theta_hat.copy()
@@ -132,9 +142,9 @@ def test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band(
     ctrl.step(1e-3, q, v2, q_d, v_d, a_d)
     P = ctrl.P
     ds = ctrl.s - s1
-    w = np.sqrt((1 - np.exp(-1e-3 / ctrl.noise_window)) * (ds @ P @ ds) / 2)
+    w = np.sqrt((1 - np.exp(-1e-3 / window)) * (ds @ P @ ds) / 2)
     e_dot2 = v_d - v2
-    k = max(0.0, 1 - ctrl.noise_width * w / np.sqrt(e_dot2 @ P @ e_dot2))
+    k = max(0.0, 1 - width * w / np.sqrt(e_dot2 @ P @ e_dot2))
     assert 0.0 < k < 1.0
     damping = twolink.rnea(q_d, zero, lam @ e_dot2) - twolink.rnea(q_d, zero, zero)
     np.testing.assert_allclose(ctrl.tau_pd, ctrl.K_D @ ctrl.s + k * damping, atol=1e-9)
@@ -149,7 +159,7 @@ def test_hybrid_damping_does_not_depend_on_the_learned_weights(panda: rp.Robot) 
     parts = []
     for sign in (1.0, -1.0):
         ctrl = RobustFEL(panda, dt=1e-3)
-        assert ctrl.regressor == "hybrid"
+        assert any(isinstance(p, HybridDamping) for p in ctrl.parts)
         ctrl.theta_hat = sign * ctrl.theta0
         ctrl.step(0.0, q, v, q_d, v_d, a_d)
         parts.append((ctrl.tau_pd.copy(), ctrl.tau_nn.copy()))
@@ -158,10 +168,11 @@ def test_hybrid_damping_does_not_depend_on_the_learned_weights(panda: rp.Robot) 
 
 
 def test_desired_model_and_law_are_on_the_desired_trajectory(twolink: rp.Robot) -> None:
-    """With regressor="desired" tau_nn = Y_SL(q_d, v_d, v_d, a_d) theta_hat = M(q_d) a_d +
-    C(q_d, v_d) v_d + g(q_d), and one step changes theta_hat by dt Gamma Y_SL(q_d, v_d, v_d,
-    a_d)^T s."""
-    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, regressor="desired")
+    """With DesiredRegressor and no HybridDamping, tau_nn = Y_SL(q_d, v_d, v_d, a_d) theta_hat
+    = M(q_d) a_d + C(q_d, v_d) v_d + g(q_d), and one step changes theta_hat by dt Gamma
+    Y_SL(q_d, v_d, v_d, a_d)^T s."""
+    desired = without(DEFAULT_PARTS, HybridDamping)
+    ctrl = RobustFEL(twolink, dt=1e-3, basis="pinocchio-rigid", Gamma=3.0, parts=desired)
     q, v, q_d, v_d, a_d = _state(twolink, 7)
     before = ctrl.theta_hat.copy()
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
@@ -183,14 +194,15 @@ def test_fel_learning_law_matches_eq_6(twolink: rp.Robot) -> None:
 
 def test_robust_term_outer_and_inner_cases(twolink: rp.Robot) -> None:
     """tau_r = rho P s/||s||_P outside the layer, rho^2 P s/Phi inside (19); ||tau_r|| <= rho."""
-    ctrl = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], sampled_boundary=False, Phi0=1e-3)
+    uncapped = without(DEFAULT_PARTS, LayerCap)
+    ctrl = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], parts=uncapped, Phi0=1e-3)
     q, v, q_d, v_d, a_d = _state(twolink, 9)
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
     s, p = ctrl.s, ctrl.P
     ns = np.sqrt(s @ p @ s)
     assert 5.0 * ns > 1e-3
     np.testing.assert_allclose(ctrl.tau_r, 5.0 * p @ s / ns, atol=1e-12)
-    ctrl2 = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], sampled_boundary=False, Phi0=1e6)
+    ctrl2 = RobustFEL(twolink, dt=1e-3, a0=[5.0, 0.0, 0.0], parts=uncapped, Phi0=1e6)
     ctrl2.step(0.0, q, v, q_d, v_d, a_d)
     np.testing.assert_allclose(ctrl2.tau_r, 25.0 * p @ s / 1e6, atol=1e-15)
     t = ctrl.tau_r

@@ -18,6 +18,7 @@ import pytest
 from rfel_pin import Robot
 from rfel_pin.controllers import CONTROLLERS, Controller
 from rfel_pin.controllers.gains import Gain
+from rfel_pin.controllers.parts import DEFAULT_PARTS, NoiseBand, WeightedNorm, replace
 from rfel_pin.exceptions import InvalidGain
 
 STEPS_BEFORE, STEPS_AFTER = 15, 15
@@ -46,13 +47,11 @@ def _new_value(ctrl: Controller, gain: str) -> Any:
     old = getattr(ctrl, gain)
     if gain == "P":
         return np.eye(ctrl.robot.nv)  # the example: the Euclidean norm
-    if gain == "boundary_gain":
-        return 0.2
     if isinstance(old, np.ndarray):
         n = old.shape[0]
         b = np.random.default_rng(1).standard_normal((n, n)) * 0.1
         return 1.7 * old + float(np.diag(old).mean()) * (b @ b.T)
-    if gain in ("sigma", "sigma_theta", "Phi_min"):
+    if gain == "sigma_theta":
         return 0.3
     return 1.9 * old
 
@@ -74,12 +73,8 @@ CASES = [
     ("robust_fel", "Lambda", {}),
     ("robust_fel", "K_D", {}),
     ("robust_fel", "Gamma", {}),
-    ("robust_fel", "sigma_theta", {}),
     ("robust_fel", "gamma", {}),
     ("robust_fel", "alpha", {}),
-    ("robust_fel", "sigma", {}),
-    ("robust_fel", "Phi_min", {"Phi0": 0.05}),
-    ("robust_fel", "boundary_gain", {}),
     ("robust_fel", "P", {}),
     ("robust_fel", "dt", {}),
 ]
@@ -104,13 +99,18 @@ def test_changed_gain_equals_a_controller_built_with_it(
     # every gain as the changed controller now has it (defaults derived from dt or K_v at
     # construction stay what they were), the changed one new
     built = {**options, **_gains_of(ctrl), gain: value}
+    if name == "robust_fel":  # P, the norm's weight, is built from the WeightedNorm part
+        built["parts"] = replace(DEFAULT_PARTS, WeightedNorm(built.pop("P")))
     fresh = CONTROLLERS[name](robot, **built)
     fresh.step(0.0, *rows[0])  # the same start pose (RobustFEL's cap takes M there)
     fresh.theta_hat = ctrl.theta_hat.copy()
     fresh.a_hat = ctrl.a_hat.copy()
     fresh.Phi = ctrl.Phi
-    if name == "robust_fel":  # the noise level's state (docs/sensing.md)
-        fresh.noise_power, fresh.s_last = ctrl.noise_power, ctrl.s_last
+    if name == "robust_fel":  # the noise level's state (the NoiseBand part's)
+        band, fresh_band = (
+            next(p for p in c.parts if isinstance(p, NoiseBand)) for c in (ctrl, fresh)
+        )
+        fresh_band.power, fresh_band.s_last = band.power, band.s_last
     for k, row in enumerate(rows[STEPS_BEFORE:], start=STEPS_BEFORE):
         t = k * ctrl.dt
         tau, tau_fresh = ctrl.step(t, *row), fresh.step(t, *row)

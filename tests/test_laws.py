@@ -12,6 +12,7 @@ import pytest
 
 import rfel_pin as rp
 from rfel_pin import PD, AdaptiveFEL, PinocchioBasis, Plant, RobustFEL, simulate
+from rfel_pin.controllers.parts import BoundLeak, WeightedNorm
 from rfel_pin.trajectories import CircleTrajectory
 
 Q = np.array([0.3, -0.7])
@@ -48,7 +49,8 @@ def test_bound_estimate_follows_15_and_21(twolink: rp.Robot) -> None:
     ``Y = [1, ||ebar||, ||ebar||^2]`` (21)/(28), ``P = diag(2, 1)``."""
     a0 = np.array([0.5, 2.0, 3.0])
     p = np.diag([2.0, 1.0])
-    ctrl = RobustFEL(twolink, dt=1e-3, a0=a0, P=p, sigma=0.3, gamma=7.0)
+    parts = (WeightedNorm(p), BoundLeak(0.3))
+    ctrl = RobustFEL(twolink, dt=1e-3, a0=a0, gamma=7.0, parts=parts)
     ctrl.step(0.0, Q, V, Q_D, V_D, A_D)
     e, e_dot = Q_D - Q, V_D - V
     s = e_dot + _mat(ctrl.Lambda, 2) @ e

@@ -14,7 +14,7 @@ import pytest
 
 from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import RobustFEL
-from rfel_pin.controllers.robust import robust_term
+from rfel_pin.controllers.robust_terms import robust_term
 from rfel_pin.simulation.divergence import DivergenceLimits
 
 

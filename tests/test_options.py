@@ -15,6 +15,7 @@ import pytest
 import rfel_pin as rp
 from rfel_pin import FEL, AdaptiveFEL, ComputedTorque, RobustFEL, SimulationResult, simulate
 from rfel_pin.cli import main
+from rfel_pin.controllers.parts import LayerCap
 from rfel_pin.simulation import paper_scenario
 from rfel_pin.trajectories import CircleTrajectory
 
@@ -73,7 +74,7 @@ def test_fel_phi_on_chooses_where_the_basis_is_evaluated(twolink: rp.Robot, phi_
 
 
 def _robust_first_step(robot: rp.Robot, q_d: Any = Q_D, v_d: Any = V_D, **kw: Any) -> RobustFEL:
-    ctrl = RobustFEL(robot, dt=1e-3, basis="pinocchio-rigid", P=1.0, **kw)
+    ctrl = RobustFEL(robot, dt=1e-3, basis="pinocchio-rigid", **kw)
     ctrl.step(0.0, Q, V, q_d, v_d, A_D)
     return ctrl
 
@@ -82,29 +83,14 @@ def _s(ctrl: RobustFEL, q_d: Any = Q_D, v_d: Any = V_D) -> np.ndarray:
     return (v_d - V) + _mat(ctrl.Lambda, 2) @ (q_d - Q)
 
 
-@pytest.mark.parametrize("compiled", [False, None])
-def test_phi_min_floors_the_boundary_layer(twolink: rp.Robot, compiled: bool | None) -> None:
-    """``Phi_min``: with ``rho_hat = a0 = 1`` and ``Phi(0) = 1e-3`` the first step is in the
-    outer case of (19), ``tau_r = rho s / ||s||``; with ``Phi_min = 10`` the layer is 10 wide
-    and the inner case ``tau_r = rho^2 s / Phi_min`` applies.  Both the readable step
-    (``compiled=False``) and the default one."""
-    kw = {"a0": (1.0, 0.0, 0.0), "Phi0": 1e-3, "sampled_boundary": False, "compiled": compiled}
-    s = _s(_robust_first_step(twolink, **kw))
-    assert np.linalg.norm(s) < 10.0  # inner case of the floored layer
-    floored = _robust_first_step(twolink, Phi_min=10.0, **kw)
-    np.testing.assert_allclose(floored.tau_r, s / 10.0, rtol=1e-10, atol=1e-12)
-    plain = _robust_first_step(twolink, Phi_min=0.0, **kw)
-    np.testing.assert_allclose(plain.tau_r, s / np.linalg.norm(s), rtol=1e-10, atol=1e-12)
-
-
 @pytest.mark.parametrize("c", [0.5, 0.125])
 def test_boundary_gain_sets_the_sampled_layer(twolink: rp.Robot, c: float) -> None:
-    """``sampled_boundary`` with ``boundary_gain = c``: the layer is at least
+    """The LayerCap part with gain ``c``: the layer is at least
     ``rho^2 dt lambda_max(M(q)^-1) / c`` wide (P = I, M at the first step's q, from CRBA),
     and the inner case of (19) uses it: ``tau_r = rho^2 s / Phi_eff``."""
     rho, v_d = 5.0, V + np.array([0.01, -0.005])  # q_d = q: s = v_d - v, small
     ctrl = _robust_first_step(
-        twolink, Q, v_d, a0=(rho, 0.0, 0.0), Phi0=1e-6, sampled_boundary=True, boundary_gain=c
+        twolink, Q, v_d, a0=(rho, 0.0, 0.0), Phi0=1e-6, parts=(LayerCap(gain=c),)
     )
     m = _sym(pin.crba(twolink.model, twolink.model.createData(), Q))
     phi_eff = rho**2 * 1e-3 * np.linalg.eigvalsh(np.linalg.inv(m)).max() / c
@@ -221,15 +207,15 @@ def test_cli_seed_draws_the_parameter_errors(
 def test_cli_gain_matrix_syntax(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, twolink: rp.Robot
 ) -> None:
-    """``--gain "P=2,0.5;0.5,1"`` passes the matrix ``[[2, 0.5], [0.5, 1]]`` (rows split at
-    ``;``): the run equals RobustFEL(P=that matrix) and differs from the default P."""
-    got = _cli_run(capsys, tmp_path, "twolink", "--gain", "P=2,0.5;0.5,1")
-    p = np.array([[2.0, 0.5], [0.5, 1.0]])
-    np.testing.assert_allclose(got.tau, _api_run(twolink, paper_scenario(), P=p).tau, atol=1e-9)
+    """``--gain "K_D=20,5;5,10"`` passes the matrix ``[[20, 5], [5, 10]]`` (rows split at
+    ``;``): the run equals RobustFEL(K_D=that matrix) and differs from the default K_D."""
+    got = _cli_run(capsys, tmp_path, "twolink", "--gain", "K_D=20,5;5,10")
+    k = np.array([[20.0, 5.0], [5.0, 10.0]])
+    np.testing.assert_allclose(got.tau, _api_run(twolink, paper_scenario(), K_D=k).tau, atol=1e-9)
     assert np.abs(got.tau - _api_run(twolink, paper_scenario()).tau).max() > 1e-3
-    diagonal = _cli_run(capsys, tmp_path, "twolink", "--gain", "P=1,0;0,1")
-    eye = _api_run(twolink, paper_scenario(), P=np.eye(2))
-    np.testing.assert_allclose(diagonal.tau, eye.tau, rtol=0, atol=1e-9)
+    diagonal = _cli_run(capsys, tmp_path, "twolink", "--gain", "K_D=20,0;0,10")
+    diag = _api_run(twolink, paper_scenario(), K_D=np.diag([20.0, 10.0]))
+    np.testing.assert_allclose(diagonal.tau, diag.tau, rtol=0, atol=1e-9)
 
 
 def test_cli_version(capsys: pytest.CaptureFixture[str]) -> None:

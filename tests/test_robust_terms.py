@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rfel_pin.controllers.robust import bound_estimate, bound_regressor, robust_term
+from rfel_pin.controllers.robust_terms import bound_estimate, bound_regressor, robust_term
 
 
 def test_bound_estimate_is_the_quadratic_of_eq_15() -> None:

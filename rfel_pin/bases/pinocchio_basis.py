@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .. import compiled
 from .._validation import FloatArray
 from ..exceptions import InvalidInput
 from ..robot import (
@@ -70,10 +69,6 @@ class PinocchioBasis(Basis):
             n = self.n
             self.groups["viscous"] = tuple(range(n_rb, n_rb + n))
             self.groups["coulomb"] = tuple(range(n_rb + n, n_rb + 2 * n))
-        self._Y = np.zeros((self.n, self.p))  # the returned regressor, reused by each call
-        #: Whether the friction columns are written by :func:`rfel_pin.compiled.with_friction`
-        #: (numba importable); ``False``: by :func:`~rfel_pin.robot.friction_columns`.
-        self.compiled = compiled.AVAILABLE
 
     def classic(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
         y = pin.computeJointTorqueRegressor(self.robot.model, self._data, q, v, a)
@@ -88,13 +83,11 @@ class PinocchioBasis(Basis):
         return self._with_friction(y, friction_velocity_of(self.friction_velocity, v, v_r))
 
     def _with_friction(self, y_rigid: FloatArray, w: FloatArray) -> FloatArray:
-        """``[Y_rigid, diag(w), diag(tanh(w / v_eps))]`` (:func:`friction_columns`), written
-        into the basis's own ``(nv, p)`` matrix; ``Y_rigid`` alone without friction."""
+        """``[Y_rigid, diag(w), diag(tanh(w / v_eps))]`` (:func:`friction_columns`), a fresh
+        ``(nv, p)`` array; ``Y_rigid`` alone without friction."""
         if not self.friction:
             return y_rigid
-        if self.compiled:  # the same, compiled (rfel_pin.compiled, tested equal)
-            return compiled.with_friction(y_rigid, w, self.v_eps, self._Y)
-        n_rb, Y = self._n_rb, self._Y
+        n_rb, Y = self._n_rb, np.zeros((self.n, self.p))
         Y[:, :n_rb] = y_rigid
         friction_columns(w, self.v_eps, out=Y[:, n_rb:])
         return Y

@@ -7,8 +7,9 @@ from typing import Any
 
 from ..exceptions import UnknownName
 from ..robot import Robot
+from . import parts
 from .adaptive import AdaptiveFEL
-from .base import Controller, ControllerSignals
+from .base import Controller, Signals
 from .computed_torque import ComputedTorque
 from .defaults import RobotScales, robot_scales
 from .fel import FEL
@@ -66,10 +67,11 @@ __all__ = [
     "AdaptiveFEL",
     "ComputedTorque",
     "Controller",
-    "ControllerSignals",
     "RobotScales",
     "RobustFEL",
+    "Signals",
     "controller_class",
     "make_controller",
+    "parts",
     "robot_scales",
 ]

@@ -7,6 +7,8 @@ from typing import Any
 from .._validation import FloatArray
 from ..bases import Basis
 from ..robot import Robot
+from .base import Signals
+from .gains import Gain
 from .learning import SlotineLiController
 
 
@@ -20,10 +22,19 @@ class AdaptiveFEL(SlotineLiController):
     (The paper writes the derivative of ``W_tilde`` in (30); the estimate is meant:
     docs/math.md §6.)
 
-    See :class:`~rfel_pin.controllers.learning.SlotineLiController` for the arguments.
+    Args:
+        robot, dt, basis, theta0, Lambda, K_D, Gamma: see
+            :class:`~rfel_pin.controllers.learning.SlotineLiController`.
+        sigma_theta: leak [1/s] of the weights towards ``theta0`` (the sigma-modification
+            (28) applied to the weights: ``theta_hat_dot = Gamma (Y^T s - sigma_theta
+            (theta_hat - theta0))``); 0 is (30) exactly.  A leak bounds the drift of the
+            weights along directions the trajectory does not excite under persistent
+            disturbance.
     """
 
     name = "adaptive_fel"
+
+    sigma_theta = Gain("non_negative")
 
     def __init__(
         self,
@@ -45,11 +56,11 @@ class AdaptiveFEL(SlotineLiController):
             Lambda=Lambda,
             K_D=K_D,
             Gamma=Gamma,
-            sigma_theta=sigma_theta,
         )
+        self.sigma_theta = sigma_theta
         self._finish_init()
 
-    def _compute(
+    def update(
         self,
         t: float,
         q: FloatArray,
@@ -57,7 +68,7 @@ class AdaptiveFEL(SlotineLiController):
         q_d: FloatArray,
         v_d: FloatArray,
         a_d: FloatArray,
-    ) -> FloatArray:
+    ) -> Signals:
         # filtered error and reference signals: s = edot + Lambda e, v_r, a_r, each (nv,)
         e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_d, v_d, a_d)
         # the learned model: Y theta = M a_r + C(q, v) v_r + g (+ friction), Y is (nv, p)
@@ -66,12 +77,19 @@ class AdaptiveFEL(SlotineLiController):
         tau_nn = Y @ self.theta_hat  # (nv,) [N m]
         tau = tau_pd + tau_nn  # (10) without tau_r (Theorem 2)
         if not self.saturated:
-            self.adapt_weights(Y, s)  # (30): theta_hat_dot = Gamma Y^T s
+            # (30) theta_hat_dot = Gamma (Y^T s - sigma_theta (theta_hat - theta0)), Euler
+            gradient = Y.T @ s  # (p,)
+            if self.sigma_theta:
+                gradient = gradient - self.sigma_theta * (self.theta_hat - self.theta0)
+            Gamma = self.Gamma
+            rate = Gamma * gradient if isinstance(Gamma, float) else Gamma @ gradient
+            self.theta_hat = self.theta_hat + self.dt * rate
 
-        self.e, self.e_dot, self.s, self.v_r, self.a_r = e, e_dot, s, v_r, a_r
-        self.tau_pd, self.tau_nn, self.tau = tau_pd, tau_nn, tau
-        self.steps += 1
-        return tau
+        z = self._zeros
+        return Signals(t, tau, tau_pd, tau_nn, z, e, e_dot, s, theta_hat=self.theta_hat)
+
+    def gains(self) -> dict[str, Any]:
+        return {**super().gains(), "sigma_theta": self.sigma_theta}
 
     def lyapunov(
         self,

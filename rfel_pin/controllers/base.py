@@ -2,13 +2,15 @@
 
 One call per control period::
 
-    tau = ctrl.step(t, q, v, q_d, v_d, a_d)
+    tau = ctrl.step(t, q, v, q_d, v_d, a_d)          # the torque [N m], (nv,)
+    sig = ctrl.compute(t, q, v, q_d, v_d, a_d)       # the period's Signals; sig.tau is tau
 
-returns the joint torque to apply [N m] and advances the controller's learning state
-(weights ``theta_hat``, bound estimate ``a_hat``, boundary layer ``Phi``) by ``dt``, with
-explicit Euler integration of the learning laws.  The signals of the last step are kept on
-the controller (``tau_pd``, ``tau_nn``, ``tau_r``, ``s``, ``rho_hat``, ``Phi``, ``a_hat``,
-``theta_hat``) and as a snapshot in :attr:`Controller.signals`.
+Both check their inputs and advance the controller's learning state (weights ``theta_hat``,
+bound estimate ``a_hat``, boundary layer ``Phi``) by ``dt``, with explicit Euler integration of
+the learning laws.  :meth:`Controller.compute` returns an immutable :class:`Signals` record of
+the period (its arrays are read-only and belong to that record alone, so a record, and an
+attribute such as ``ctrl.tau_pd`` read after a step, keep that step's values after later
+steps).  A subclass implements :meth:`Controller.update`, the period on checked inputs.
 
 Errors follow docs/math.md §2: ``e = q_d (-) q``
 (Pinocchio's ``difference``, so continuous joints work), ``edot = v_d - v``,
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -46,37 +49,66 @@ class PDTerm:
         return self.K_p @ e + self.K_v @ e_dot
 
 
-class ControllerSignals(NamedTuple):
-    """A copy of the signals of the last step (zeros where a controller has no such part)."""
+_EMPTY = np.zeros(0)
+_EMPTY.flags.writeable = False
 
+
+class Signals(NamedTuple):
+    """The signals of one control period, an immutable record (read-only arrays, each
+    ``(nv,)`` unless said; zeros where a controller has no such term).
+
+    Attributes:
+        t: time [s].
+        tau: the torque to apply (10) [N m]; ``tau_pd + tau_nn + tau_r``.
+        tau_pd: the feedback [N m] (``K_D s`` for Theorems 1 and 2, ``K_p e + K_v edot``
+            for PD and FEL).
+        tau_nn: the learned (or nominal) model's torque [N m].
+        tau_r: the robust term (19) [N m].
+        e: ``q_d (-) q`` [rad]; e_dot: ``v_d - v`` [rad/s].
+        s: the filtered error ``edot + Lambda e`` [rad/s] (zeros without ``Lambda``).
+        rho_hat: the bound estimate (15) [N m].
+        Phi_eff: the boundary layer (19) was evaluated in [N m rad/s].
+        theta_hat: the weights after this period's learning step, ``(p,)``.
+        a_hat: the bound's constants after this period, ``(3,)``.
+        extras: what a controller's parts add, by name (floats; the record's own dict).
+    """
+
+    t: float
     tau: FloatArray
     tau_pd: FloatArray
     tau_nn: FloatArray
     tau_r: FloatArray
     e: FloatArray
+    e_dot: FloatArray
     s: FloatArray
-    rho_hat: float
-    Phi: float
-    a_hat: FloatArray
-    theta_hat: FloatArray
+    rho_hat: float = 0.0
+    Phi_eff: float = 0.0
+    theta_hat: FloatArray = _EMPTY
+    a_hat: FloatArray = _EMPTY
+    extras: Mapping[str, float] = {}  # noqa: RUF012 (never written: each record has its own)
+
+
+def frozen(*arrays: FloatArray) -> None:
+    """Make ``arrays`` read-only (the arrays of a :class:`Signals` record)."""
+    for array in arrays:
+        array.flags.writeable = False
 
 
 class Controller(ABC):
-    """Base class: input checks, error signals, learning-state bookkeeping.
+    """Base class: input checks, error signals, the last period's :class:`Signals`.
 
     Args:
         robot: the controller's model of the arm (its nominal model).
         dt: control period [s] (> 0); the learning laws integrate over it.
 
-    Subclasses implement :meth:`_compute` (unchecked, called by :meth:`step` and by
-    :func:`~rfel_pin.simulation.simulate`) and :meth:`reset`.
+    Subclasses implement :meth:`update` (one period on checked inputs, returning its
+    :class:`Signals`) and, when they learn, :meth:`reset`.
 
     Actuator saturation: after each step, tell the controller whether its torque was
-    clipped with :meth:`report_saturation`; learning controllers then stop integrating their
-    learning laws and relax their estimates towards ``theta0`` and ``a0`` (anti-wind-up; see
-    that method for why this beats learning through, leaking, or a pure freeze).  A
-    non-finite torque from :meth:`step` raises :class:`~rfel_pin.exceptions.ControllerDiverged`
-    instead of reaching the actuators.
+    clipped with :meth:`report_saturation`; the learning controllers then freeze their
+    learning laws and relax their estimates towards ``theta0`` and ``a0`` (anti-wind-up,
+    docs/math.md §9).  A non-finite torque from :meth:`step` or :meth:`compute` raises
+    :class:`~rfel_pin.exceptions.ControllerDiverged` instead of reaching the actuators.
     """
 
     #: Short name used by the CLI and in tables.
@@ -89,6 +121,9 @@ class Controller(ABC):
     #: set it on an instance, 0 for a pure freeze.
     saturation_relax: float = 100.0
 
+    #: The boundary layer's width (19), for the controllers that have one [N m rad/s].
+    Phi: float = 0.0
+
     def __init__(self, robot: Robot, *, dt: float) -> None:
         if not isinstance(robot, Robot):
             raise check.InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
@@ -96,44 +131,41 @@ class Controller(ABC):
         self.dt = dt
         self.model = robot.model
         self.data = robot.model.createData()  # own workspace, independent of robot.data
-        nv = robot.nv
-        # the signals of the last step (see ControllerSignals), zeros until the first one
-        self.tau = np.zeros(nv)
-        self.tau_pd = np.zeros(nv)
-        self.tau_nn = np.zeros(nv)
-        self.tau_r = np.zeros(nv)
-        self.e = np.zeros(nv)
-        self.e_dot = np.zeros(nv)
-        self.s = np.zeros(nv)
-        self.rho_hat = 0.0
-        self.Phi = 0.0
-        self.a_hat = np.zeros(3)
+        self._zeros = np.zeros(robot.nv)  # the signal of a term a controller does not have
+        frozen(self._zeros)
         self.theta_hat = np.zeros(0)
+        self.a_hat = np.zeros(3)
         #: Whether the last torque was clipped (set by the simulator or by a user loop
         #: through :meth:`report_saturation`); learning freezes and relaxes while saturated.
         self.saturated = False
         self.steps = 0
+        self.last = self._initial_signals()
 
     def _finish_init(self) -> None:
         """Called at the end of the most derived ``__init__``: from now on a changed gain
         calls :meth:`_derive` (see :mod:`~rfel_pin.controllers.gains`)."""
         self._built = True
         self._derive()
+        self.last = self._initial_signals()
 
     def _derive(self) -> None:  # noqa: B027 (a hook: most controllers derive nothing)
         """Compute the values derived from the gains (none here; see RobustFEL)."""
 
+    def _initial_signals(self) -> Signals:
+        """The :class:`Signals` before the first step: zeros, the initial estimates."""
+        z = self._zeros
+        return Signals(0.0, z, z, z, z, z, z, z, theta_hat=self.theta_hat, a_hat=self.a_hat)
+
     # ------------------------------------------------------------------ public API
-    def step(
-        self,
-        t: float,
-        q: Any,
-        v: Any,
-        q_d: Any,
-        v_d: Any,
-        a_d: Any,
-    ) -> FloatArray:
+    def step(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> FloatArray:
         """Torque for the measured state and the desired trajectory point; learns over ``dt``.
+
+        The same period as :meth:`compute`; returns its ``tau`` as a fresh writable array.
+        """
+        return self.compute(t, q, v, q_d, v_d, a_d).tau.copy()
+
+    def compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Signals:
+        """One control period: the torque and every signal of it; learns over ``dt``.
 
         Args:
             t: time [s].
@@ -142,7 +174,7 @@ class Controller(ABC):
             q_d, v_d, a_d: desired configuration, velocity, acceleration.
 
         Returns:
-            The joint torque [N m], shape ``(nv,)`` (a fresh array).
+            The period's :class:`Signals` (immutable; also kept as :attr:`last`).
 
         Raises:
             ShapeError / NonFiniteInput / InvalidInput: an input has a wrong shape, is not
@@ -156,13 +188,82 @@ class Controller(ABC):
         v, v_d = check.vector("v", v, nv), check.vector("v_d", v_d, nv)
         a_d = check.vector("a_d", a_d, nv)
         t = _time(t)
-        tau = self._compute(t, q, v, q_d, v_d, a_d)
+        signals = self.update(t, q, v, q_d, v_d, a_d)
+        tau = signals.tau
         if not math.isfinite(tau.dot(tau)):  # NaN, infinity or overflow anywhere in tau
             raise self._divergence(t, tau)
-        return tau.copy()
+        frozen(tau, signals.tau_pd, signals.tau_nn, signals.tau_r, signals.e, signals.s)
+        self.last = signals
+        self.steps += 1
+        return signals
+
+    @abstractmethod
+    def update(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        a_d: FloatArray,
+    ) -> Signals:
+        """One control period on checked inputs (:meth:`compute` checks them): computes the
+        torque and its signals, integrates the learning laws over ``dt`` (unless saturated),
+        and returns the period's :class:`Signals`, whose arrays no later call changes."""
+
+    # the last period's signals, by name (each stays valid: a later step makes new arrays)
+    @property
+    def tau(self) -> FloatArray:
+        """The last period's torque [N m] (see :class:`Signals`)."""
+        return self.last.tau
+
+    @property
+    def tau_pd(self) -> FloatArray:
+        """The last period's feedback torque [N m]."""
+        return self.last.tau_pd
+
+    @property
+    def tau_nn(self) -> FloatArray:
+        """The last period's model torque [N m]."""
+        return self.last.tau_nn
+
+    @property
+    def tau_r(self) -> FloatArray:
+        """The last period's robust torque (19) [N m]."""
+        return self.last.tau_r
+
+    @property
+    def e(self) -> FloatArray:
+        """The last period's joint error ``q_d (-) q`` [rad]."""
+        return self.last.e
+
+    @property
+    def e_dot(self) -> FloatArray:
+        """The last period's velocity error ``v_d - v`` [rad/s]."""
+        return self.last.e_dot
+
+    @property
+    def s(self) -> FloatArray:
+        """The last period's filtered error ``edot + Lambda e`` [rad/s]."""
+        return self.last.s
+
+    @property
+    def rho_hat(self) -> float:
+        """The last period's bound estimate (15) [N m]."""
+        return self.last.rho_hat
+
+    @property
+    def Phi_eff(self) -> float:
+        """The boundary layer the last period's robust term was evaluated in."""
+        return self.last.Phi_eff
+
+    @property
+    def signals(self) -> Signals:
+        """The last period's :class:`Signals` (the same record as :attr:`last`)."""
+        return self.last
 
     def _divergence(self, t: float, tau: FloatArray) -> ControllerDiverged:
-        """The error :meth:`step` raises when it computed the non-finite torque ``tau``."""
+        """The error :meth:`compute` raises when it computed the non-finite torque ``tau``."""
         finite = np.isfinite(tau)
         joint = int(np.flatnonzero(~finite)[0]) if not finite.all() else int(np.abs(tau).argmax())
         with np.errstate(over="ignore", invalid="ignore"):
@@ -175,7 +276,7 @@ class Controller(ABC):
             quantity, cause = "estimate", f"its learned estimate {' and '.join(estimates)} is"
         else:
             quantity, cause = "tau", "its torque is"
-        step = max(self.steps - 1, 0)  # _compute has counted the failing step already
+        step = self.steps
         return ControllerDiverged(
             f"{type(self).__name__} diverged at step {step} (t = {t:.6g} s): {cause} "
             f"non-finite or beyond 1e154 (tau on joint {joint} "
@@ -192,72 +293,32 @@ class Controller(ABC):
 
         :func:`~rfel_pin.simulation.simulate` calls this after every step; a user loop with
         torque limits should too.  While saturated the learning controllers **freeze and
-        relax**: the next :meth:`step` computes its torque as usual but does not integrate
-        the learning laws (no error-driven change of ``theta_hat`` or ``a_hat``; the boundary
-        layer ``Phi`` keeps decaying), and each saturated report moves both estimates back
-        towards their initial values, ``theta0`` and ``a0``, at the rate
-        :attr:`saturation_relax` [1/s] (``x -= dt r (x - x0)``).  The error measured at a step
-        is the response to the torque applied over the previous period, so when that torque
-        was clipped the error reflects the actuator, not the model.
-
-        **Why not learn through the clipping (or leak while learning).**  The stability
-        proofs (Theorem 1's (22)-(27), Theorem 2's (32)) assume the commanded torque is
-        applied; while it is clipped the closed loop (12) has an extra term
-        ``tau_applied - tau_cmd`` that no parameter can explain, and the laws (20), (21)
-        integrate it as model error: the weights and the bound estimate grow, the robust term
-        grows with them and the command saturates harder (wind-up).  On the two-link arm
-        started 0.5 rad off with 35 N m limits (``benchmarks/saturation.py``, the table in
-        docs/robustness.md section 3), learning through ends with ``||theta_hat|| = 48.5``
-        and a last-period error of 2.99 mm (before RobustFEL's defaults of issues 13-14, at
-        commit ``aea44a4``, it stayed saturated for the whole 6 s at 0.13 m);
-        freezing with the relaxation below leaves saturation after 0.60 s, keeps
-        ``||theta_hat|| <= 2.99`` (``theta0``: 2.83) and tracks to 0.27 mm.
-
-        **Why relax rather than only freeze.**  A fast transient can teach the weights a
-        wrong, non-physical model (an inertia estimate that is not positive definite) in a
-        few milliseconds, before the torque reaches its limits; that model can itself be
-        what holds the actuators at their limits, and a pure freeze then keeps it, and the
-        saturation, for good.  With a pure freeze this happened in 5 of 200 Monte-Carlo
-        draws on the two-link arm (errors of 7 mm to 2.1 m) and in 27 of 50 on the Panda
-        (``benchmarks/monte_carlo.py``, docs/robustness.md).  Relaxing towards the URDF prior
-        undoes such a model in a few ``1 / r`` while never integrating the
-        actuator-dominated error: at ``r`` = 5, 20, 50 and 100 /s the Panda failures drop to
-        11, 4, 2 and 0 of 50, the two-link ones to 0 of 200 (largest error 0.70 mm at 5 /s,
-        0.46 mm from 20 /s on), and the saturation benchmark above is unchanged; hence the
-        default ``r = 100 /s``.  The price is that a saturation lasting much longer than
-        ``1 / r`` forgets what was learned (back to ``theta0``): with limits at 97 % of the
-        torques the circle needs, the two-link arm ends at 0.48 mm instead of 0.18 mm.  Set
-        ``saturation_relax = 0`` for a pure freeze.
+        relax**: the next step computes its torque as usual but does not integrate the
+        learning laws, and each saturated report moves both estimates back towards their
+        initial values, ``theta0`` and ``a0``, at the rate :attr:`saturation_relax` [1/s]
+        (``x -= dt r (x - x0)``).  The error measured at a step is the response to the torque
+        applied over the previous period, so when that torque was clipped the error reflects
+        the actuator, not the model: the proofs' (22)-(27) and (32) assume the commanded
+        torque is applied, and learning through the clipping winds the estimates up.  The
+        relaxation undoes a wrong model that is itself holding the actuators at their limits;
+        the price is that a saturation much longer than ``1 / r`` forgets what was learned.
+        ``saturation_relax = 0`` is a pure freeze (docs/math.md §9; the measurements behind
+        the default are in docs/robustness.md).
         """
         self.saturated = bool(saturated)
         if self.saturated and self.saturation_relax:
-            self._relax_estimates()
+            self.relax_estimates(self.saturation_relax)
 
-    def _relax_estimates(self) -> None:
-        """One step of ``x -= dt r (x - x0)`` for ``theta_hat`` and ``a_hat`` (when learned)."""
-        k = min(1.0, self.dt * self.saturation_relax)
+    def relax_estimates(self, rate: float) -> None:
+        """One step of ``x -= dt r (x - x0)`` for ``theta_hat`` and ``a_hat`` (when learned),
+        ``r = rate`` [1/s]; new arrays, so the records of earlier steps keep theirs."""
+        k = min(1.0, self.dt * rate)
         theta0 = getattr(self, "theta0", None)
         if theta0 is not None and self.theta_hat.size:
-            self.theta_hat -= k * (self.theta_hat - theta0)
+            self.theta_hat = self.theta_hat - k * (self.theta_hat - theta0)
         a0 = getattr(self, "a0", None)
         if a0 is not None:
-            self.a_hat -= k * (self.a_hat - a0)
-
-    @property
-    def signals(self) -> ControllerSignals:
-        """A copy of the last step's signals."""
-        return ControllerSignals(
-            self.tau.copy(),
-            self.tau_pd.copy(),
-            self.tau_nn.copy(),
-            self.tau_r.copy(),
-            self.e.copy(),
-            self.s.copy(),
-            float(self.rho_hat),
-            float(self.Phi),
-            self.a_hat.copy(),
-            self.theta_hat.copy(),
-        )
+            self.a_hat = self.a_hat - k * (self.a_hat - a0)
 
     @property
     def weight_norm(self) -> float:
@@ -266,11 +327,9 @@ class Controller(ABC):
 
     def reset(self) -> None:
         """Forget the learning state and the last signals (back to the initial state)."""
-        for arr in (self.tau, self.tau_pd, self.tau_nn, self.tau_r, self.e, self.e_dot, self.s):
-            arr[:] = 0.0
-        self.rho_hat = 0.0
         self.saturated = False
         self.steps = 0
+        self.last = self._initial_signals()
 
     def gains(self) -> dict[str, Any]:
         """The controller's gains and options (for ``repr``, tables and result metadata)."""
@@ -281,20 +340,6 @@ class Controller(ABC):
         return f"{type(self).__name__}({self.robot.name!r}, {parts})"
 
     # ------------------------------------------------------------------ for subclasses
-    @abstractmethod
-    def _compute(
-        self,
-        t: float,
-        q: FloatArray,
-        v: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
-        a_d: FloatArray,
-    ) -> FloatArray:
-        """One control period on checked inputs (``simulate`` calls it directly): computes the
-        torque, stores the step's signals on the controller, integrates the learning laws
-        over ``dt`` (unless saturated), and returns the torque [N m], shape ``(nv,)``."""
-
     def _errors(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray
     ) -> tuple[FloatArray, FloatArray]:

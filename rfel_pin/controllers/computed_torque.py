@@ -9,7 +9,7 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..robot import Robot
-from .base import Controller, PDTerm
+from .base import Controller, PDTerm, Signals
 from .defaults import robot_scales, sampling_bandwidth
 
 
@@ -61,7 +61,7 @@ class ComputedTorque(PDTerm, Controller):
         self._ndata = self._nominal.createData()
         self._finish_init()
 
-    def _compute(
+    def update(
         self,
         t: float,
         q: FloatArray,
@@ -69,15 +69,13 @@ class ComputedTorque(PDTerm, Controller):
         q_d: FloatArray,
         v_d: FloatArray,
         a_d: FloatArray,
-    ) -> FloatArray:
+    ) -> Signals:
         e, e_dot = self._errors(q, v, q_d, v_d)  # (nv,) each
         a = a_d + self.pd(e, e_dot)  # commanded acceleration [rad/s^2]
         tau = pin.rnea(self._nominal, self._ndata, q, v, a)  # M a + C v + g, nominal [N m]
         tau_nn = pin.rnea(self._nominal, self._ndata, q, v, a_d)  # the feed-forward part
-        self.e, self.e_dot = e, e_dot
-        self.tau, self.tau_nn, self.tau_pd = tau, tau_nn, tau - tau_nn
-        self.steps += 1
-        return tau
+        z = self._zeros
+        return Signals(t, tau, tau - tau_nn, tau_nn, z, e, e_dot, z)
 
     def gains(self) -> dict[str, Any]:
         return {"dt": self.dt, "K_p": self.K_p, "K_v": self.K_v}

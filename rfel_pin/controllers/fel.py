@@ -10,7 +10,7 @@ from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import InvalidInput
 from ..robot import Robot
-from .base import PDTerm
+from .base import PDTerm, Signals
 from .gains import Gain
 from .learning import LearningController
 
@@ -60,7 +60,7 @@ class FEL(PDTerm, LearningController):
         self.eta = self._default_gamma() / float(np.diag(self.K_v).max()) if eta is None else eta
         self._finish_init()
 
-    def _compute(
+    def update(
         self,
         t: float,
         q: FloatArray,
@@ -68,7 +68,7 @@ class FEL(PDTerm, LearningController):
         q_d: FloatArray,
         v_d: FloatArray,
         a_d: FloatArray,
-    ) -> FloatArray:
+    ) -> Signals:
         e, e_dot = self._errors(q, v, q_d, v_d)  # (nv,) each
         tau_pd = self.pd(e, e_dot)  # (4): tau_PD = K_p e + K_v edot [N m]
         # the basis on the desired trajectory (Miyamoto) or on the measured state
@@ -84,10 +84,8 @@ class FEL(PDTerm, LearningController):
             rate = eta * gradient if isinstance(eta, float) else eta @ gradient
             self.theta_hat = self.theta_hat + self.dt * rate
 
-        self.e, self.e_dot = e, e_dot
-        self.tau_pd, self.tau_nn, self.tau = tau_pd, tau_nn, tau
-        self.steps += 1
-        return tau
+        z = self._zeros
+        return Signals(t, tau, tau_pd, tau_nn, z, e, e_dot, z, theta_hat=self.theta_hat)
 
     def gains(self) -> dict[str, Any]:
         return {

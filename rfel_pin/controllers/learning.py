@@ -48,6 +48,8 @@ class LearningController(Controller):
             )
         self.scales: RobotScales = robot_scales(robot, self.dt)
         self.theta0 = self._initial_theta(theta0)
+        #: Where ``theta0`` came from: ``"nominal"``, ``"urdf"``, ``"zero"`` or ``"array"``.
+        self.theta0_name = theta0 if isinstance(theta0, str) else "array"
         self.theta_hat = self.theta0.copy()
 
     def _initial_theta(self, theta0: Any) -> FloatArray:
@@ -73,8 +75,8 @@ class LearningController(Controller):
         return default_adaptation_gain(self.robot, self.basis, self.scales)
 
     def reset(self) -> None:
-        super().reset()
         self.theta_hat = self.theta0.copy()
+        super().reset()
 
 
 class ReferenceSignals(NamedTuple):
@@ -92,25 +94,18 @@ class SlotineLiController(LearningController):
 
     Adds ``Lambda`` and ``K_D`` and the reference signals (docs/math.md §2):
     ``s = edot + Lambda e``, ``v_r = v_d + Lambda e``,
-    ``a_r = a_d + Lambda edot``, so that ``s = v_r - v``, and the learning law (20)/(30).
+    ``a_r = a_d + Lambda edot``, so that ``s = v_r - v``.
 
     Args:
         Lambda: [1/s], scalar, vector or SPD matrix; default ``lambda I``.
         K_D: [N m s/rad]; default ``kappa diag(m)``.
         Gamma: weight adaptation gain (scalar or ``p x p`` SPD); default from
             :func:`~rfel_pin.controllers.defaults.default_adaptation_gain`.
-        sigma_theta: leak [1/s] of the weights towards ``theta0`` (the sigma-modification
-            (28) applied to the weights: ``theta_hat_dot = Gamma (Y^T s - sigma_theta
-            (theta_hat - theta0))``); 0 is (20)/(30) exactly.  A leak bounds the drift of the
-            weights along directions the trajectory does not excite under persistent
-            disturbance.  With ``theta0`` equal to the true parameters it only adds
-            ``-sigma_theta ||theta_tilde||^2`` to ``Vdot``.
     """
 
     Lambda = Gain("matrix")
     K_D = Gain("matrix")
     Gamma = Gain("adaptation")
-    sigma_theta = Gain("non_negative")
 
     def __init__(
         self,
@@ -122,16 +117,12 @@ class SlotineLiController(LearningController):
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,
-        sigma_theta: float = 0.0,
     ) -> None:
         super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
         sc = self.scales
-        self.sigma_theta = sigma_theta
         self.Lambda = sc.lam if Lambda is None else Lambda
         self.K_D = sc.kappa * sc.m if K_D is None else K_D
         self.Gamma = self._default_gamma() if Gamma is None else Gamma
-        self.v_r = np.zeros(robot.nv)
-        self.a_r = np.zeros(robot.nv)
 
     def reference_signals(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
@@ -146,16 +137,6 @@ class SlotineLiController(LearningController):
             v_r=v_d + lam_e,
             a_r=a_d + self.Lambda @ e_dot,
         )
-
-    def adapt_weights(self, Y: FloatArray, s: FloatArray) -> None:
-        """One explicit-Euler step over ``dt`` of the weight law (20)/(30), with the optional
-        leak: ``theta_hat_dot = Gamma (Y^T s - sigma_theta (theta_hat - theta0))``."""
-        gradient = Y.T @ s  # (p,)
-        if self.sigma_theta:
-            gradient = gradient - self.sigma_theta * (self.theta_hat - self.theta0)
-        Gamma = self.Gamma
-        rate = Gamma * gradient if isinstance(Gamma, float) else Gamma @ gradient
-        self.theta_hat = self.theta_hat + self.dt * rate
 
     def _filtered_error(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray
@@ -177,6 +158,5 @@ class SlotineLiController(LearningController):
             "Lambda": self.Lambda,
             "K_D": self.K_D,
             "Gamma": self.Gamma,
-            "sigma_theta": self.sigma_theta,
             "basis": repr(self.basis),
         }

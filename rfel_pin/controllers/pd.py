@@ -6,7 +6,7 @@ from typing import Any
 
 from .._validation import FloatArray
 from ..robot import Robot
-from .base import Controller, PDTerm
+from .base import Controller, PDTerm, Signals
 from .defaults import robot_scales
 
 
@@ -31,7 +31,7 @@ class PD(PDTerm, Controller):
         self.K_v = sc.kappa * sc.m if K_v is None else K_v
         self._finish_init()
 
-    def _compute(
+    def update(
         self,
         t: float,
         q: FloatArray,
@@ -39,12 +39,11 @@ class PD(PDTerm, Controller):
         q_d: FloatArray,
         v_d: FloatArray,
         a_d: FloatArray,
-    ) -> FloatArray:
+    ) -> Signals:
         e, e_dot = self._errors(q, v, q_d, v_d)  # (nv,) each
         tau = self.pd(e, e_dot)  # tau_PD of (4): K_p e + K_v edot [N m]
-        self.e, self.e_dot, self.tau_pd, self.tau = e, e_dot, tau, tau
-        self.steps += 1
-        return tau
+        z = self._zeros
+        return Signals(t, tau, tau, z, z, e, e_dot, z)
 
     def gains(self) -> dict[str, Any]:
         return {"dt": self.dt, "K_p": self.K_p, "K_v": self.K_v}

@@ -1,6 +1,6 @@
 """The pure terms of :class:`~rfel_pin.controllers.RobustFEL`: the bound estimate (15), the
-robust term (19) in the ``P``-weighted norm, and the hybrid model's share (docs/math.md
-§9.17); each tested alone in ``tests/test_robust_terms.py``."""
+robust term (19) in the ``P``-weighted norm; each tested alone in
+``tests/test_robust_terms.py``."""
 
 from __future__ import annotations
 
@@ -36,12 +36,3 @@ def robust_term(rho_hat: float, P_s: FloatArray, s_norm: float, Phi: float) -> F
     if Phi > 0.0:
         return (rho_hat * rho_hat / Phi) * P_s
     return np.zeros_like(P_s)  # rho_hat ||s||_P = 0 = Phi: the limit of both cases
-
-
-def damping_share(e_dot_norm: float, band: float) -> float:
-    """The share ``max(0, 1 - band / ||edot||_P)`` of ``Lambda edot`` the hybrid model keeps
-    (docs/math.md §9.17): 0 while the velocity error is inside the noise band, towards 1 when
-    it is far outside (a soft threshold: continuous in ``edot``)."""
-    if e_dot_norm <= band:
-        return 0.0
-    return 1.0 - band / e_dot_norm

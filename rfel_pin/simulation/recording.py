@@ -8,9 +8,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .. import compiled
 from .._validation import FloatArray
-from ..controllers.base import Controller
+from ..controllers.base import Signals
 from ..robot import Robot
 from ..trajectories.base import Trajectory
 from .result import SERIES, SimulationResult
@@ -72,8 +71,7 @@ class Reference:
 class Recorder:
     """One array per series of :data:`~rfel_pin.simulation.result.SERIES`, one row per recorded
     sample: the columns of one preallocated ``block`` (capacity x all the series' widths, in
-    the order of ``SERIES``), which :meth:`add` writes by series or, compiled, in one call
-    (:func:`rfel_pin.compiled.record`, tested equal; ``compiled = False``: by series)."""
+    the order of ``SERIES``), which :meth:`add` writes by series."""
 
     def __init__(self, robot: Robot, capacity: int) -> None:
         width = {"q": robot.nq, "q_d": robot.nq, "x": 3, "x_d": 3}
@@ -87,8 +85,6 @@ class Recorder:
             self.arrays[name] = columns[:, 0] if name in scalars else columns
             start += w
         self.n = 0
-        self.compiled = compiled.AVAILABLE
-        self._no_x_d = np.full(3, math.nan)  # x_d where the trajectory gives none
 
     def add(
         self,
@@ -100,19 +96,11 @@ class Recorder:
         x: FloatArray,
         x_d: FloatArray | None,
         tau: FloatArray,
-        controller: Controller,
+        signals: Signals,
         lyapunov: float,
     ) -> None:
-        """Write one sample: the state, reference, applied torque and controller signals."""
-        a, n, c = self.arrays, self.n, controller
-        Phi = getattr(c, "Phi_eff", c.Phi)
-        if self.compiled:  # the same, compiled (rfel_pin.compiled)
-            compiled.record(
-                self.block, n, t, q, v, q_d, v_d, c.e, x, self._no_x_d if x_d is None else x_d,
-                tau, c.tau_pd, c.tau_nn, c.tau_r, c.s, c.rho_hat, Phi, c.theta_hat, lyapunov,
-            )  # fmt: skip
-            self.n = n + 1
-            return
+        """Write one sample: the state, reference, applied torque and the period's signals."""
+        a, n, c = self.arrays, self.n, signals
         a["t"][n] = t
         a["q"][n], a["v"][n], a["q_d"][n], a["v_d"][n] = q, v, q_d, v_d
         a["x"][n] = x
@@ -121,7 +109,7 @@ class Recorder:
         a["e"][n], a["s"][n] = c.e, c.s
         a["tau_pd"][n], a["tau_nn"][n], a["tau_r"][n] = c.tau_pd, c.tau_nn, c.tau_r
         a["rho_hat"][n] = c.rho_hat
-        a["Phi"][n] = Phi
+        a["Phi"][n] = c.Phi_eff
         theta = c.theta_hat
         a["weight_norm"][n] = math.sqrt(theta @ theta) if theta.size else 0.0  # ||theta_hat||
         a["lyapunov"][n] = lyapunov

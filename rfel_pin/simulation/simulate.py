@@ -4,15 +4,15 @@ One control period, in the order of :mod:`~rfel_pin.simulation.devices`::
 
     q_m, v_m      = sensor.measure(t, q, v)
     q_hat, v_hat  = estimator.update(t, q_m, v_m)
-    tau_cmd       = controller._compute(t, q_hat, v_hat, q_d, v_d, a_d)
-    tau_act       = actuator.apply(t, tau_cmd)
+    signals       = controller.compute(t, q_hat, v_hat, q_d, v_d, a_d)
+    tau_act       = actuator.apply(t, signals.tau)
     tau, clipped  = engine.saturate(tau_act)
     controller.report_saturation(clipped)
     q, v          = engine.advance(q, v, tau, t, dt, substeps)
 
-The inputs are checked once, before the loop; the controller's unchecked ``_compute`` runs
-inside it, and a non-finite or runaway signal stops the run as diverged
-(:mod:`~rfel_pin.simulation.divergence`).
+The controller's public :meth:`~rfel_pin.controllers.Controller.compute` runs inside the loop
+and returns the period's signals, which the recorder keeps; a non-finite or runaway signal
+stops the run as diverged (:mod:`~rfel_pin.simulation.divergence`).
 """
 
 from __future__ import annotations
@@ -191,13 +191,13 @@ def simulate(
                 lyap = controller.lyapunov(q, v, q_d, v_d, m_true, theta_true)  # type: ignore[attr-defined]
             q_m, v_m = sensor.measure(t, q, v)
             q_hat, v_hat = estimator.update(t, q_m, v_m)
-            tau_cmd = controller._compute(t, q_hat, v_hat, q_d, v_d, a_d)
-            tau_act = actuator.apply(t, tau_cmd)
+            signals = controller.compute(t, q_hat, v_hat, q_d, v_d, a_d)
+            tau_act = actuator.apply(t, signals.tau)
             tau, saturated = plant.saturate(tau_act)
             controller.report_saturation(saturated)
             if record:
                 x = ee.position(q)
-                rec.add(t, q, v, q_d, v_d, x, x_d, tau, controller, lyap)
+                rec.add(t, q, v, q_d, v_d, x, x_d, tau, signals, lyap)
                 for obs in list(live):
                     _notify(live, obs, "on_step", k, t, q, x.copy(), x_d)
             bad: tuple[str, int | None] | None = limits.exceeded(v, tau)
