@@ -44,6 +44,7 @@ from joblib import Parallel, delayed
 
 from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import make_controller
+from rfel_pin.controllers.parts import DEFAULT_PARTS, SaturationFreeze, replace
 from rfel_pin.simulation import Scenario, paper_scenario, robustness_scenario, simulate
 from rfel_pin.trajectories import CircleTrajectory
 
@@ -118,8 +119,11 @@ def run_one(
     robot, trajectory = _setup(robot_name)
     d = draw(seed, robot.nv, max_offset)
     scenario = scenario_of(robot_name, d, duration)
-    ctrl = make_controller(controller, robot, dt=scenario.dt)
-    if saturation_relax is not None:
+    options: dict[str, Any] = {}
+    if saturation_relax is not None and controller == "robust_fel":
+        options["parts"] = replace(DEFAULT_PARTS, SaturationFreeze(relax=saturation_relax))
+    ctrl = make_controller(controller, robot, dt=scenario.dt, **options)
+    if saturation_relax is not None and controller != "robust_fel":
         ctrl.saturation_relax = saturation_relax
     q0 = robot.integrate(trajectory.q_start, np.array(d.offset))
     wall = time.perf_counter()

@@ -22,60 +22,70 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from rfel_pin import load_robot
 from rfel_pin.controllers import RobustFEL
+from rfel_pin.controllers.parts import DEFAULT_PARTS, Part, SaturationFreeze, replace, without
 from rfel_pin.simulation import Plant, paper_disturbance, paper_scenario, simulate
 from rfel_pin.trajectories import CircleTrajectory
 
 
-class FreezeOnly(RobustFEL):
+def freeze_only(robot: Any, dt: float) -> RobustFEL:
     """The library's anti-wind-up without the relaxation: a pure freeze."""
-
-    saturation_relax = 0.0
-
-
-class Learn(RobustFEL):
-    """Ignores the saturation reports: adapts through the clipping."""
-
-    def report_saturation(self, saturated: bool) -> None:
-        self.saturated = False
+    return RobustFEL(robot, dt=dt, parts=replace(DEFAULT_PARTS, SaturationFreeze(relax=0.0)))
 
 
-def leaking(rate: float) -> type[RobustFEL]:
+def learn(robot: Any, dt: float) -> RobustFEL:
+    """Ignores the saturation reports: adapts through the clipping (no SaturationFreeze)."""
+    return RobustFEL(robot, dt=dt, parts=without(DEFAULT_PARTS, SaturationFreeze))
+
+
+class SaturationLeak(Part):
+    """Adapts through saturation, and leaks both estimates at ``rate`` while saturated."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+
+    def saturation(self, ctrl: RobustFEL, saturated: bool) -> None:
+        if saturated:
+            k = ctrl.dt * self.rate
+            ctrl.theta_hat = ctrl.theta_hat - k * (ctrl.theta_hat - ctrl.theta0)
+            ctrl.a_hat = ctrl.a_hat - k * ctrl.a_hat
+
+
+def leaking(rate: float) -> Callable[[Any, float], RobustFEL]:
     """A RobustFEL that adapts through saturation but leaks both estimates at ``rate``."""
 
-    class Leak(RobustFEL):
-        def report_saturation(self, saturated: bool) -> None:
-            self.saturated = False
-            self._leak = bool(saturated)
+    def build(robot: Any, dt: float) -> RobustFEL:
+        parts = (*without(DEFAULT_PARTS, SaturationFreeze), SaturationLeak(rate))
+        return RobustFEL(robot, dt=dt, parts=parts)
 
-        def _compute(self, *args: Any) -> Any:
-            theta, a_hat = self.theta_hat.copy(), self.a_hat.copy()
-            tau = super()._compute(*args)
-            if getattr(self, "_leak", False):
-                self.theta_hat -= self.dt * rate * (theta - self.theta0)
-                self.a_hat -= self.dt * rate * a_hat
-            return tau
-
-    return Leak
+    return build
 
 
-def policies() -> list[tuple[str, type[RobustFEL]]]:
+def library(robot: Any, dt: float) -> RobustFEL:
+    return RobustFEL(robot, dt=dt)
+
+
+Policy = Callable[[Any, float], RobustFEL]
+
+
+def policies() -> list[tuple[str, Policy]]:
     """The compared policies, by label."""
-    out: list[tuple[str, type[RobustFEL]]] = [
-        ("freeze + relax 100/s (library)", RobustFEL),
-        ("freeze", FreezeOnly),
-        ("learn", Learn),
+    out: list[tuple[str, Policy]] = [
+        ("freeze + relax 100/s (library)", library),
+        ("freeze", freeze_only),
+        ("learn", learn),
     ]
     return out + [(f"leak {r:g}/s", leaking(r)) for r in (1.0, 10.0, 100.0)]
 
 
 def policy_row(
-    label: str, cls: type[RobustFEL], limit: float, offset: float, duration: float
+    label: str, cls: Policy, limit: float, offset: float, duration: float
 ) -> dict[str, Any]:
     """One policy's run: the figures of the first table, at full precision."""
     robot = load_robot("twolink")
@@ -162,8 +172,7 @@ def steady_limits(robot: Any, circle: CircleTrajectory, reference: float, durati
             disturbance=paper_disturbance(),
             torque_limit=limit,
         )
-        ctrl = RobustFEL(robot, dt=1e-3)
-        ctrl.saturation_relax = relax
+        ctrl = RobustFEL(robot, dt=1e-3, parts=replace(DEFAULT_PARTS, SaturationFreeze(relax)))
         res = simulate(robot, ctrl, circle, duration, plant=plant)
         sat = (np.abs(res.tau) >= limit - 1e-9).any(axis=1)
         last = sat[res.window(2.0)]

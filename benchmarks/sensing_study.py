@@ -46,6 +46,14 @@ from typing import Any
 import numpy as np
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, load_robot
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    DesiredRegressor,
+    HybridDamping,
+    NoiseBand,
+    WeightLeak,
+    without,
+)
 from rfel_pin.exceptions import RfelError
 from rfel_pin.simulation.sensing import PRESETS, as_sensing, sensing_devices
 
@@ -70,22 +78,24 @@ STUDY_PRESETS = ("exact", "encoder16", "franka", "ur")
 FRICTION_V = 0.5  # [N m s/rad], every joint
 
 #: The controllers of the study: name -> (class, keyword arguments).
+_MEASURED = (DesiredRegressor, HybridDamping)  # the regressor on the measured state
+
 CONTROLLERS: dict[str, tuple[type, dict[str, Any]]] = {
     "pd": (PD, {}),
     "computed_torque": (ComputedTorque, {}),
     "robust_fel": (RobustFEL, {}),
-    # RobustFEL before issue 14: the regressor on the measured state, no noise-sized layer
-    "robust_fel_before": (RobustFEL, {"regressor": "measured", "noise_width": 0.0}),
+    # RobustFEL before the noise band: the regressor on the measured state, no noise band
+    "robust_fel_before": (RobustFEL, {"parts": without(DEFAULT_PARTS, *_MEASURED, NoiseBand)}),
     # each half of the fix alone (the ablation of docs/sensing.md)
-    "robust_fel_desired_only": (RobustFEL, {"regressor": "desired", "noise_width": 0.0}),
-    "robust_fel_noise_only": (RobustFEL, {"regressor": "measured"}),
-    # the defaults with the model on the desired trajectory alone, without the hybrid
-    # model's damping (docs/math.md §9.17)
-    "robust_fel_desired": (RobustFEL, {"regressor": "desired"}),
-    # the defaults without the weights' leak inside the noise band (docs/math.md §9.19)
-    "robust_fel_no_leak": (RobustFEL, {"sigma_noise": 0.0}),
-    # the defaults with a weight leak (sigma_theta, docs/sensing.md section 7)
-    "robust_fel_leak": (RobustFEL, {"sigma_theta": 0.01}),
+    "robust_fel_desired_only": (
+        RobustFEL,
+        {"parts": without(DEFAULT_PARTS, HybridDamping, NoiseBand)},
+    ),
+    "robust_fel_noise_only": (RobustFEL, {"parts": without(DEFAULT_PARTS, *_MEASURED)}),
+    # the defaults with the model on the desired trajectory alone, without the hybrid damping
+    "robust_fel_desired": (RobustFEL, {"parts": without(DEFAULT_PARTS, HybridDamping)}),
+    # the defaults without the weights' leak inside the noise band
+    "robust_fel_no_leak": (RobustFEL, {"parts": without(DEFAULT_PARTS, WeightLeak)}),
 }
 
 #: The controllers of the main table.
