@@ -8,11 +8,16 @@ can check each one without running anything.
 from __future__ import annotations
 
 import math
+import warnings
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from rfel_pin import InvalidInput, SimulationResult
+from rfel_pin.exceptions import MetricsWindowWarning
+from rfel_pin.simulation.result import DEFAULT_WINDOW, metrics_window
 
 # six samples, 0.5 s apart: t = 0, 0.5, ..., 2.5 s
 T = np.arange(6) * 0.5
@@ -28,7 +33,7 @@ TAU = np.array([[0.0, 0.0], [1.0, -1.0], [1.0, 1.0], [3.0, 1.0], [3.0, 1.0], [0.
 TAU_R = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [4.0, -3.0], [2.0, 0.0], [-2.0, 2.0]])
 
 
-def _result(period: float | None = 1.0) -> SimulationResult:
+def _result(period: Any = 1.0) -> SimulationResult:
     n = len(T)
     zeros2, zeros1 = np.zeros((n, 2)), np.zeros(n)
     return SimulationResult(
@@ -102,3 +107,91 @@ def test_metrics_need_two_samples() -> None:
     """A one-sample result has no RMS over a window nor a torque variation: a typed error."""
     with pytest.raises(InvalidInput, match="two samples"):
         _result().truncated(1).metrics()
+
+
+#: The figures over the last 2 s (t = 1, 1.5, 2, 2.5 s), from the hand values above.
+LAST_TWO_SECONDS = {
+    "rms_joint_last": math.sqrt((1 + 4 + 100 + 0) / 4),
+    "rms_cart_last": math.sqrt((49 + 0 + 25 + 1) / 4),
+    "torque_tv_last": 2 + 0 + 4,
+}
+
+
+@pytest.mark.parametrize(
+    ("period", "seconds", "reason"),
+    [
+        (1.0, 1.0, ""),
+        (2.5, 2.5, ""),  # the whole run: exactly one period
+        (2.4, 2.4, ""),  # fits, though the run is not a whole number of periods
+        (3.0, 3.0, ""),  # within one sample spacing (0.5 s) past the last sample
+        (None, DEFAULT_WINDOW, "the trajectory has no period"),
+        (3.01, DEFAULT_WINDOW, "the trajectory's period 3.01 s is longer than the run (2.5 s)"),
+        (10, DEFAULT_WINDOW, "the trajectory's period 10 s is longer than the run (2.5 s)"),
+        (0.0, DEFAULT_WINDOW, "the trajectory's period 0.0 is not a positive number"),
+        (-1.0, DEFAULT_WINDOW, "the trajectory's period -1.0 is not a positive number"),
+        (math.nan, DEFAULT_WINDOW, "the trajectory's period nan is not a positive number"),
+        (math.inf, DEFAULT_WINDOW, "the trajectory's period inf is not a positive number"),
+        ("2", DEFAULT_WINDOW, "the trajectory's period '2' is not a positive number"),
+        (True, DEFAULT_WINDOW, "the trajectory's period True is not a positive number"),
+    ],
+)
+def test_the_final_window_is_the_period_only_when_it_fits_in_the_run(
+    period: Any, seconds: float, reason: str
+) -> None:
+    """metrics_window on a 2.5 s run sampled every 0.5 s: the period when it is a positive
+    number at most one spacing longer than the run, else the default window and why."""
+    window = metrics_window(period, 2.5, 0.5)
+    source = "period" if not reason else "default"
+    assert window == {"seconds": seconds, "source": source, "reason": reason}
+
+
+def test_a_period_longer_than_the_run_is_recorded_and_the_metrics_warn() -> None:
+    """period = 10 s on a 2.5 s run: meta says the window is the default 2 s and why, and
+    ``period`` is None; the metrics warn (MetricsWindowWarning naming both lengths) and their
+    last-window figures are those of the last 2 s, not of the whole run.  An explicit
+    window does not warn."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = _result(period=10.0)
+        result.metrics(last=2.0)
+    assert result.meta["metrics_window"] == {
+        "seconds": 2.0,
+        "source": "default",
+        "reason": "the trajectory's period 10 s is longer than the run (2.5 s)",
+    }
+    assert result.period is None and result.last_window == 2.0
+    match = r"period 10 s is longer than the run \(2.5 s\): .* the last 2 s instead"
+    with pytest.warns(MetricsWindowWarning, match=match):
+        m = result.metrics()
+    for key, value in LAST_TWO_SECONDS.items():
+        assert m[key] == pytest.approx(value, rel=1e-12), key
+    assert m["rms_joint_last"] != pytest.approx(m["rms_joint"])
+    with pytest.warns(MetricsWindowWarning, match=match):
+        result.sensing_metrics()
+
+
+def test_a_period_that_fits_or_none_is_used_without_a_warning(tmp_path: Path) -> None:
+    """A period that fits (1 s) is the window, no period gives 2 s, neither warns; the window
+    is kept in the saved file, and loading it neither warns nor changes it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fits, none = _result(period=1.0), _result(period=None)
+        loaded = SimulationResult.load(fits.save(tmp_path / "run.npz"))
+        assert loaded.metrics() == fits.metrics()
+        none.metrics(), none.sensing_metrics()
+    assert fits.period == 1.0 and fits.last_window == 1.0
+    assert none.period is None and none.last_window == 2.0
+    assert none.meta["metrics_window"]["reason"] == "the trajectory has no period"
+    assert loaded.meta["metrics_window"] == fits.meta["metrics_window"]
+
+
+def test_a_truncated_result_chooses_its_own_window() -> None:
+    """The first three samples (t = 0, 0.5, 1 s) of a run with a 2 s period: the period no
+    longer fits (1 s plus one 0.5 s spacing), so the truncated result's window is the
+    default and its metrics warn."""
+    whole = _result(period=2.0)
+    part = whole.truncated(3)
+    assert whole.period == 2.0 and whole.meta["metrics_window"]["source"] == "period"
+    assert part.period is None and part.meta["metrics_window"]["source"] == "default"
+    with pytest.warns(MetricsWindowWarning, match="longer than the run"):
+        part.metrics()

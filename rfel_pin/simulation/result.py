@@ -5,7 +5,10 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
+import numbers
 import os
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -14,7 +17,7 @@ import numpy as np
 
 from .._atomic import atomic_write
 from .._validation import FloatArray
-from ..exceptions import InvalidInput
+from ..exceptions import InvalidInput, MetricsWindowWarning
 
 #: Per-step arrays of a result, with their units (the CSV header uses these names).
 SERIES = {
@@ -38,13 +41,46 @@ SERIES = {
 }
 
 
+#: Final window [s] of the metrics of a run whose trajectory has no period that fits in it.
+DEFAULT_WINDOW = 2.0
+
+
+def metrics_window(period: Any, span: float, spacing: float = 0.0) -> dict[str, Any]:
+    """The default final window of the metrics of a run covering ``span`` seconds.
+
+    It is the trajectory's ``period`` when that is a positive number not longer than the run
+    (to within one sample ``spacing`` [s], the recorded samples ending up to one spacing
+    before the run does): the window then holds the last full period, whether or not the run
+    is a whole number of periods.  Otherwise it is :data:`DEFAULT_WINDOW` (the whole run if
+    the run is shorter).
+
+    Returns:
+        ``{"seconds": window [s], "source": "period" or "default", "reason": why the
+        default (``""`` for the period)}``, as recorded in ``meta["metrics_window"]``.
+    """
+    default = {"seconds": DEFAULT_WINDOW, "source": "default"}
+    if period is None:
+        return {**default, "reason": "the trajectory has no period"}
+    number = isinstance(period, numbers.Real) and not isinstance(period, bool)
+    value = float(period) if number else math.nan
+    if not (value > 0 and math.isfinite(value)):
+        return {**default, "reason": f"the trajectory's period {period!r} is not a positive number"}
+    if value > span + spacing:
+        return {
+            **default,
+            "reason": f"the trajectory's period {value:g} s is longer than the run ({span:g} s)",
+        }
+    return {"seconds": value, "source": "period", "reason": ""}
+
+
 @dataclass
 class SimulationResult:
     """Time series of a run, sampled every ``record_every`` control steps.
 
     Arrays have ``N`` rows (samples).  Joint quantities have ``nv`` columns except ``q`` and
     ``q_d`` (``nq``); ``x`` and ``x_d`` are end-effector positions in the world [m] (``x_d`` is
-    the trajectory's Cartesian target, or the forward kinematics of ``q_d`` when it has none).
+    the trajectory's Cartesian target ``cartesian(t)``, NaN where it has none, so the
+    Cartesian metrics of a run without one are NaN).
     ``q``, ``v`` and ``x`` are the engine's (true) state; ``tau`` is the torque the engine
     received (after the actuator and the saturation); ``e``, ``s``, ``tau_pd``, ``tau_nn``,
     ``tau_r`` are the controller's signals, computed from the estimated state its devices
@@ -52,9 +88,14 @@ class SimulationResult:
     ``rho_hat``, ``Phi``, ``weight_norm`` (``||theta_hat||``) and ``lyapunov`` (eq. 22, NaN
     where not evaluated) are scalars per sample.
 
+    The default final window of the metrics is chosen when the result is made
+    (:func:`metrics_window`) and recorded in ``meta["metrics_window"]``; where a trajectory
+    period cannot be that window, the metrics warn
+    (:class:`~rfel_pin.exceptions.MetricsWindowWarning`).
+
     Attributes:
         meta: JSON-serialisable description (robot, controller and its gains, scenario,
-            engine, devices, seed, ``dt``, ``period``, status).
+            engine, devices, seed, ``dt``, ``period``, ``metrics_window``, status).
         status: ``"completed"``, ``"diverged"`` or ``"interrupted"``.
     """
 
@@ -78,6 +119,12 @@ class SimulationResult:
     meta: dict[str, Any] = field(default_factory=dict)
     status: str = "completed"
 
+    def __post_init__(self) -> None:
+        if "metrics_window" not in self.meta and self.n_samples >= 2:
+            spacing = float(self.t[1] - self.t[0])
+            window = metrics_window(self.meta.get("period"), self.duration, spacing)
+            self.meta["metrics_window"] = window  # in place: the run's meta may grow after this
+
     # ------------------------------------------------------------------ convenience
     @property
     def n_samples(self) -> int:
@@ -91,9 +138,31 @@ class SimulationResult:
 
     @property
     def period(self) -> float | None:
-        """Trajectory period [s] when known (used for last-period metrics)."""
-        p = self.meta.get("period")
-        return float(p) if p else None
+        """The trajectory's period [s] when it is the metrics' final window, else ``None``
+        (no period, or one that does not fit in the run: see :func:`metrics_window`)."""
+        window = self.meta.get("metrics_window") or {}
+        return float(window["seconds"]) if window.get("source") == "period" else None
+
+    @property
+    def last_window(self) -> float:
+        """Length [s] of the metrics' default final window (``meta["metrics_window"]``)."""
+        window = self.meta.get("metrics_window") or {}
+        return float(window.get("seconds", DEFAULT_WINDOW))
+
+    def _final_window(self, last: float | None) -> slice:
+        """The samples of the final window: the last ``last`` seconds, by default
+        :attr:`last_window`, warning when a trajectory period could not be that window."""
+        if last is not None:
+            return self.window(last)
+        window = self.meta.get("metrics_window") or {}
+        if window.get("source") == "default" and self.meta.get("period") is not None:
+            warnings.warn(
+                f"{window['reason']}: the metrics' final window is the last "
+                f"{window['seconds']:g} s instead (meta['metrics_window'])",
+                MetricsWindowWarning,
+                stacklevel=3,
+            )
+        return self.window(self.last_window)
 
     @property
     def cartesian_error(self) -> FloatArray:
@@ -110,14 +179,18 @@ class SimulationResult:
     def truncated(self, n: int) -> SimulationResult:
         """The first ``n`` samples (used for partial results)."""
         kw = {f.name: getattr(self, f.name)[:n] for f in fields(self) if f.name in SERIES}
-        return SimulationResult(**kw, meta=dict(self.meta), status=self.status)
+        meta = {key: value for key, value in self.meta.items() if key != "metrics_window"}
+        return SimulationResult(**kw, meta=meta, status=self.status)
 
     # ------------------------------------------------------------------ metrics
     def metrics(self, last: float | None = None) -> dict[str, float]:
         """Tracking and smoothness figures.
 
         Args:
-            last: length of the final window [s]; default the trajectory period, else 2 s.
+            last: length of the final window [s]; default :attr:`last_window` (the
+                trajectory's period when it fits in the run, else :data:`DEFAULT_WINDOW`,
+                with a :class:`~rfel_pin.exceptions.MetricsWindowWarning` if there is a
+                period).
 
         Returns:
             ``rms_joint`` [rad] (RMS over samples of ``||e||``), ``rms_joint_last``,
@@ -129,7 +202,7 @@ class SimulationResult:
         """
         if self.n_samples < 2:
             raise InvalidInput("metrics need at least two samples")
-        w = self.window(last if last is not None else (self.period or 2.0))
+        w = self._final_window(last)
         ej = np.linalg.norm(self.e, axis=1)
         ec = np.linalg.norm(self.cartesian_error, axis=1)
         dtau = np.abs(np.diff(self.tau, axis=0)).sum(axis=1)
@@ -156,7 +229,7 @@ class SimulationResult:
         """The figures of the sensing study (docs/sensing.md), beside :meth:`metrics`.
 
         Args:
-            last: length of the final window [s]; default the trajectory period, else 2 s.
+            last: length of the final window [s]; default :attr:`last_window`.
 
         Returns:
             ``rms_joint_true_last`` [rad]: RMS over the final window of the true joint error
@@ -170,7 +243,7 @@ class SimulationResult:
         """
         if self.n_samples < 2:
             raise InvalidInput("metrics need at least two samples")
-        w = self.window(last if last is not None else (self.period or 2.0))
+        w = self._final_window(last)
         same_size = self.q.shape[1] == self.e.shape[1]
         error = np.linalg.norm(self.q_d - self.q if same_size else self.e, axis=1)  # (N,) [rad]
         command = self.tau_pd + self.tau_nn + self.tau_r  # (N, nv) [N m]: every controller's
