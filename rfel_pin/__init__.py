@@ -30,7 +30,7 @@ from .exceptions import (
 from .loading import list_robots, load_robot
 from .robot import Robot
 from .simulation import Plant, Scenario, SimulationResult, paper_scenario, simulate
-from .trajectories import CircleTrajectory, JointTrajectory, Trajectory
+from .trajectories import CircleTrajectory, JointTrajectory, Trajectory, TrajectoryLike
 
 __version__ = "0.1.0"
 
@@ -48,6 +48,7 @@ __all__ = [
     "Scenario",
     "SimulationResult",
     "Trajectory",
+    "TrajectoryLike",
     "paper_scenario",
     "simulate",
     "ControllerDiverged",

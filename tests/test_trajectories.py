@@ -385,3 +385,102 @@ def test_a_circle_needs_two_joints_moving_the_end_effector(tmp_path: Path) -> No
         message = str(info.value)
         assert all(part in message for part in parts) and "reach" not in message, message
     assert CircleTrajectory(load_robot(path, ee_frame="tool")).radius > 0
+
+
+# ---------------------------------------------------------------------- your own trajectory
+class Plain:
+    """The motion of ``inner`` as a class of one's own: ``sample(t)`` and ``period``, plus
+    ``cartesian(t)`` only when ``inner`` has a Cartesian target."""
+
+    def __init__(self, inner: Trajectory) -> None:
+        self.inner, self.period = inner, inner.period
+        if inner.cartesian(0.0) is not None:
+            self.cartesian = inner.cartesian
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return tuple(np.array(part) for part in self.inner.sample(t))  # type: ignore[return-value]
+
+
+def test_trajectory_like_is_exported_and_checks_for_sample() -> None:
+    """TrajectoryLike is exported at the top level; an object with sample(t) is one, whether
+    or not it subclasses Trajectory, and an object without it is not."""
+    import rfel_pin
+    from rfel_pin.trajectories import TrajectoryLike
+
+    assert rfel_pin.TrajectoryLike is TrajectoryLike and "TrajectoryLike" in rfel_pin.__all__
+    joint = JointTrajectory.sinusoid(robot("twolink"))
+    assert isinstance(joint, TrajectoryLike) and isinstance(Plain(joint), TrajectoryLike)
+    assert not isinstance(object(), TrajectoryLike)
+
+
+@pytest.mark.parametrize("kind", ["joint", "circle"])
+def test_a_plain_object_and_the_library_trajectory_give_the_same_result(kind: str) -> None:
+    """The same motion as a library trajectory and as a plain class (sample, period and, for
+    the circle, cartesian): equal recorded series, metrics and window.  Without a Cartesian
+    target both have x_d NaN and NaN Cartesian metrics; with one, both are finite."""
+    from rfel_pin import RobustFEL, simulate
+
+    arm = robot("twolink")
+    library = JointTrajectory.sinusoid(arm) if kind == "joint" else CircleTrajectory.paper(arm)
+    runs = [simulate(arm, RobustFEL(arm, dt=1e-3), traj, 2.0) for traj in (library, Plain(library))]
+    for name in ("q", "e", "x_d", "tau"):
+        np.testing.assert_allclose(getattr(runs[1], name), getattr(runs[0], name), atol=1e-12)
+    assert runs[0].meta["metrics_window"] == runs[1].meta["metrics_window"]
+    assert runs[0].meta["metrics_window"]["source"] == "period"
+    metrics = [run.metrics() for run in runs]
+    assert metrics[0].keys() == metrics[1].keys()
+    for key, value in metrics[0].items():
+        assert metrics[1][key] == pytest.approx(value, rel=1e-9, nan_ok=True), key
+    cartesian = [metrics[0][key] for key in ("rms_cart", "rms_cart_last", "max_cart")]
+    if kind == "joint":
+        assert np.isnan(runs[1].x_d).all() and all(math.isnan(v) for v in cartesian)
+    else:
+        assert np.isfinite(runs[1].x_d).all() and all(0 < v < 0.01 for v in cartesian)
+    assert all(math.isfinite(m["rms_joint_last"]) for m in metrics)
+
+
+class Stacked(Plain):
+    """:class:`Plain` with ``sample_many``, counting the times each method is asked for."""
+
+    def __init__(self, inner: Trajectory) -> None:
+        super().__init__(inner)
+        self.single, self.times = 0, []
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self.single += 1
+        return super().sample(t)
+
+    def sample_many(self, ts: np.ndarray) -> tuple[np.ndarray, ...]:
+        self.times += list(ts)
+        return tuple(self.inner.sample_many(ts))
+
+
+def test_sample_many_of_a_plain_object_is_used_in_chunks_up_to_the_last_step() -> None:
+    """A plain object with sample_many is sampled by it (sample only for simulate's check at
+    t = 0), at exactly the loop's times when Reference knows the run's steps, and gives the
+    references of sample(t)."""
+    from rfel_pin.simulation.recording import Reference
+
+    arm = robot("twolink")
+    joint = JointTrajectory.sinusoid(arm)
+    traj = Stacked(joint)
+    reference = Reference(traj, 1e-3, arm, steps=601)
+    rows = [reference.at(k) for k in range(601)]
+    assert traj.single == 0 and len(traj.times) == 601
+    assert traj.times == [k * 1e-3 for k in range(601)]
+    for k in (0, 255, 256, 600):
+        expected = joint.sample(k * 1e-3)
+        for got, want in zip(rows[k][:3], expected, strict=True):
+            np.testing.assert_array_equal(got, want)
+        assert rows[k][3] is None
+
+
+def test_sample_many_of_the_wrong_shape_is_a_shape_error() -> None:
+    """sample_many returning one row fewer than the times asked is a ShapeError naming it."""
+    from rfel_pin.simulation.recording import Reference
+
+    arm = robot("twolink")
+    traj = Stacked(JointTrajectory.sinusoid(arm))
+    traj.sample_many = lambda ts: tuple(p[:-1] for p in traj.inner.sample_many(ts))  # type: ignore[method-assign]
+    with pytest.raises(ShapeError, match=r"sample_many\(ts\) q_d must have shape \(256, 2\)"):
+        Reference(traj, 1e-3, arm).at(0)

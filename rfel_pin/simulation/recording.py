@@ -11,8 +11,8 @@ import pinocchio as pin
 from .. import compiled
 from .._validation import FloatArray
 from ..controllers.base import Controller
+from ..exceptions import ShapeError
 from ..robot import Robot
-from ..trajectories.base import Trajectory
 from .result import SERIES, SimulationResult
 
 
@@ -31,42 +31,71 @@ class EndEffector:
 class Reference:
     """The trajectory's ``(q_d, v_d, a_d)`` and ``x_d`` at the control times ``k dt``.
 
-    ``x_d`` is ``cartesian(t)`` when the trajectory has that method (``None``, recorded as
-    NaN, where it returns ``None``), else the forward kinematics of ``q_d``.  An rfel_pin
-    :class:`~rfel_pin.trajectories.Trajectory` is sampled by chunks of :attr:`CHUNK` steps
-    with ``sample_many`` and ``cartesian_many`` (its contract: :meth:`sample` and
-    :meth:`cartesian` stacked): on the circles, one chunk costs what about 15 single samples
-    do.  Any other object with a ``sample(t)`` method is called once per step.
+    One rule for every trajectory, an rfel_pin one or any object with ``sample(t)``
+    (:class:`~rfel_pin.trajectories.TrajectoryLike`): ``x_d`` is ``cartesian(t)`` when the
+    trajectory has that method, else ``None`` (recorded as NaN: no Cartesian target), and
+    ``None`` where it returns ``None``.  A trajectory with ``sample_many(ts)`` is sampled by
+    chunks of :attr:`CHUNK` steps (given ``steps``, never beyond the run's steps
+    ``k < steps``), and its
+    ``x_d`` by ``cartesian_many(ts)`` when it has that method, else ``cartesian(t)`` per
+    step: on the circles, one chunk costs what about 15 single samples do.  Any other
+    trajectory is sampled once per step.
+
+    Raises:
+        ShapeError: (from :meth:`at`) ``sample_many`` or ``cartesian_many`` returned arrays
+            of other shapes than ``(m, nq)``, ``(m, nv)``, ``(m, nv)`` and ``(m, 3)``.
     """
 
     CHUNK = 256
 
-    def __init__(self, trajectory: Any, dt: float, robot: Robot) -> None:
-        self.trajectory, self.dt = trajectory, dt
-        self.chunked = isinstance(trajectory, Trajectory)
-        self.cartesian = getattr(trajectory, "cartesian", None)
-        self.ee = EndEffector(robot)
+    def __init__(self, trajectory: Any, dt: float, robot: Robot, steps: int | None = None) -> None:
+        self.trajectory, self.dt, self.robot, self.steps = trajectory, dt, robot, steps
+        self.sample_many = _method(trajectory, "sample_many")
+        self.cartesian = _method(trajectory, "cartesian")
+        self.cartesian_many = _method(trajectory, "cartesian_many") if self.cartesian else None
         self.start = self.size = 0
         self.rows: tuple[Any, ...] = ()
 
     def at(self, k: int) -> tuple[Any, Any, Any, Any]:
         """``(q_d, v_d, a_d, x_d)`` at step ``k`` (``x_d`` may be ``None``)."""
-        if not self.chunked:
+        if self.sample_many is None:
             t = k * self.dt
             q_d, v_d, a_d = self.trajectory.sample(t)
-            x_d = self.cartesian(t) if self.cartesian is not None else self._fk(q_d)
-            return q_d, v_d, a_d, x_d
+            return q_d, v_d, a_d, self.cartesian(t) if self.cartesian is not None else None
         if not self.start <= k < self.start + self.size:
-            ts = np.arange(k, k + self.CHUNK) * self.dt  # the floats k * dt of the loop
-            q_d, v_d, a_d = self.trajectory.sample_many(ts)
-            x_d = self.trajectory.cartesian_many(ts)
-            self.start, self.size, self.rows = k, self.CHUNK, (q_d, v_d, a_d, x_d)
+            self._load(k)
         i = k - self.start
         q_d, v_d, a_d, x_d = self.rows
         return q_d[i], v_d[i], a_d[i], x_d[i] if x_d is not None else None
 
-    def _fk(self, q_d: FloatArray) -> FloatArray:
-        return self.ee.position(q_d).copy()
+    def _load(self, k: int) -> None:
+        """Sample the chunk of steps from ``k`` on."""
+        end = k + self.CHUNK if self.steps is None else max(k + 1, min(k + self.CHUNK, self.steps))
+        ts = np.arange(k, end) * self.dt  # the floats k * dt of the loop
+        q_d, v_d, a_d = self.sample_many(ts)
+        x_d: Any = None
+        if self.cartesian_many is not None:
+            x_d = self.cartesian_many(ts)
+        elif self.cartesian is not None:
+            x_d = [self.cartesian(float(t)) for t in ts]
+        m, nq, nv = len(ts), self.robot.nq, self.robot.nv
+        for name, rows, shape in (
+            ("sample_many(ts) q_d", q_d, (m, nq)),
+            ("sample_many(ts) v_d", v_d, (m, nv)),
+            ("sample_many(ts) a_d", a_d, (m, nv)),
+            ("cartesian_many(ts)", x_d if self.cartesian_many is not None else None, (m, 3)),
+        ):
+            if rows is not None and np.shape(rows) != shape:
+                raise ShapeError(
+                    f"trajectory.{name} must have shape {shape} for {m} times; got {np.shape(rows)}"
+                )
+        self.start, self.size, self.rows = k, m, (q_d, v_d, a_d, x_d)
+
+
+def _method(obj: Any, name: str) -> Any:
+    """``obj.name`` if it is callable, else ``None``."""
+    method = getattr(obj, name, None)
+    return method if callable(method) else None
 
 
 class Recorder:

@@ -1,15 +1,17 @@
-"""The :class:`Trajectory` contract: desired joint position, velocity and acceleration at time t.
+"""The trajectory contract: desired joint position, velocity and acceleration at time t.
 
 A trajectory gives the controller its references ``q_d(t)``, ``qdot_d(t)`` and ``qddot_d(t)``
-(the paper's desired signals of (4)-(8) and (13)).  ``sample`` is called once per control step,
-so concrete trajectories precompute what they can and keep it cheap.
+(the paper's desired signals of (4)-(8) and (13)).  :class:`TrajectoryLike` is what a
+simulation needs of one (any object with ``sample(t)``); :class:`Trajectory` is the base of
+the library's own, which precompute what they can so that ``sample``, called once per control
+step, stays cheap.
 """
 
 from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -54,6 +56,38 @@ def check_times(ts: Any) -> FloatArray:
     if not np.isfinite(arr).all():
         raise NonFiniteInput("ts must be finite; got NaN or infinity")
     return arr
+
+
+@runtime_checkable
+class TrajectoryLike(Protocol):
+    """What :func:`~rfel_pin.simulation.simulate` needs of a trajectory: ``sample(t)``.
+
+    Any object with this method runs: a :class:`Trajectory` of the library or a class of your
+    own, which needs no base class.  These members are optional; each is used when present,
+    and a :class:`Trajectory` has them all:
+
+    * ``cartesian(t)``: the desired end-effector position ``x_d`` [m], shape ``(3,)``, or
+      ``None``.  It is the target of the Cartesian errors and metrics (``x_d - x``).  Where a
+      trajectory has no such method, or it returns ``None``, the run has no Cartesian target:
+      ``x_d`` is NaN and so are the Cartesian metrics, for every trajectory alike (the joint
+      metrics, from ``q_d``, are always there).
+    * ``cartesian_many(ts)``: ``cartesian`` at each time of ``ts``, shape ``(m, 3)``, or
+      ``None``.
+    * ``sample_many(ts)``: ``sample`` at each time of the 1-D array ``ts`` [s], stacked:
+      shapes ``(m, nq)``, ``(m, nv)``, ``(m, nv)``.  The simulation then samples by chunks
+      of steps rather than once per step.
+    * ``period``: the period [s] of a periodic motion, or ``None``.  It is the final window of
+      the metrics (the last period) when it fits in the run; otherwise the metrics use the
+      last :data:`~rfel_pin.simulation.result.DEFAULT_WINDOW` seconds, the result's
+      ``meta["metrics_window"]`` says so, and the metrics warn
+      (:class:`~rfel_pin.exceptions.MetricsWindowWarning`).
+    * ``robot``: the :class:`~rfel_pin.Robot` it is for; a simulation of another arm refuses
+      the trajectory.
+    """
+
+    def sample(self, t: float) -> tuple[Any, Any, Any]:
+        """Desired ``(q_d, v_d, a_d)`` at time ``t`` [s]: shapes ``(nq,)``, ``(nv,)``, ``(nv,)``."""
+        ...
 
 
 class Trajectory(ABC):
