@@ -160,7 +160,9 @@ def test_a_period_longer_than_the_run_is_recorded_and_the_metrics_warn() -> None
         "reason": "the trajectory's period 10 s is longer than the run (2.5 s)",
     }
     assert result.period is None and result.last_window == 2.0
-    match = r"period 10 s is longer than the run \(2.5 s\): .* the last 2 s instead"
+    match = (
+        r"period 10 s is longer than the run \(2.5 s\): the last-period metrics cover the last 2 s"
+    )
     with pytest.warns(MetricsWindowWarning, match=match):
         m = result.metrics()
     for key, value in LAST_TWO_SECONDS.items():
@@ -193,5 +195,7 @@ def test_a_truncated_result_chooses_its_own_window() -> None:
     part = whole.truncated(3)
     assert whole.period == 2.0 and whole.meta["metrics_window"]["source"] == "period"
     assert part.period is None and part.meta["metrics_window"]["source"] == "default"
-    with pytest.warns(MetricsWindowWarning, match="longer than the run"):
+    with pytest.warns(
+        MetricsWindowWarning, match=r"\(1 s\): the last-period metrics cover the whole run"
+    ):
         part.metrics()

@@ -155,14 +155,16 @@ class SimulationResult:
         if last is not None:
             return self.window(last)
         window = self.meta.get("metrics_window") or {}
+        seconds = self.last_window
         if window.get("source") == "default" and self.meta.get("period") is not None:
+            span = "the whole run" if seconds >= self.duration else f"the last {seconds:g} s"
             warnings.warn(
-                f"{window['reason']}: the metrics' final window is the last "
-                f"{window['seconds']:g} s instead (meta['metrics_window'])",
+                f"{window['reason']}: the last-period metrics cover {span} "
+                f"(meta['metrics_window'])",
                 MetricsWindowWarning,
                 stacklevel=3,
             )
-        return self.window(self.last_window)
+        return self.window(seconds)
 
     @property
     def cartesian_error(self) -> FloatArray:
