@@ -484,3 +484,16 @@ def test_sample_many_of_the_wrong_shape_is_a_shape_error() -> None:
     traj.sample_many = lambda ts: tuple(p[:-1] for p in traj.inner.sample_many(ts))  # type: ignore[method-assign]
     with pytest.raises(ShapeError, match=r"sample_many\(ts\) q_d must have shape \(256, 2\)"):
         Reference(traj, 1e-3, arm).at(0)
+
+
+def test_sample_many_may_return_nested_lists() -> None:
+    """sample_many giving nested lists (not arrays) runs in simulate and records the same
+    references as the arrays would."""
+    from rfel_pin import PD, simulate
+
+    arm = robot("twolink")
+    arrays, lists = Stacked(JointTrajectory.sinusoid(arm)), Stacked(JointTrajectory.sinusoid(arm))
+    lists.sample_many = lambda ts: tuple(p.tolist() for p in lists.inner.sample_many(ts))  # type: ignore[method-assign]
+    runs = [simulate(arm, PD(arm, dt=1e-3), traj, 0.3) for traj in (arrays, lists)]
+    for name in ("q_d", "v_d", "q", "tau"):
+        np.testing.assert_array_equal(getattr(runs[1], name), getattr(runs[0], name))

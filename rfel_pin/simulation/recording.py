@@ -35,11 +35,10 @@ class Reference:
     (:class:`~rfel_pin.trajectories.TrajectoryLike`): ``x_d`` is ``cartesian(t)`` when the
     trajectory has that method, else ``None`` (recorded as NaN: no Cartesian target), and
     ``None`` where it returns ``None``.  A trajectory with ``sample_many(ts)`` is sampled by
-    chunks of :attr:`CHUNK` steps (given ``steps``, never beyond the run's steps
-    ``k < steps``), and its
-    ``x_d`` by ``cartesian_many(ts)`` when it has that method, else ``cartesian(t)`` per
-    step: on the circles, one chunk costs what about 15 single samples do.  Any other
-    trajectory is sampled once per step.
+    chunks of :attr:`CHUNK` steps, which costs much less than as many single samples on the
+    circles (given ``steps``, never beyond the run's steps ``k < steps``); its ``x_d`` then
+    comes from ``cartesian_many(ts)`` when it has that method, else from ``cartesian(t)``
+    per step.  Any other trajectory is sampled once per step.
 
     Raises:
         ShapeError: (from :meth:`at`) ``sample_many`` or ``cartesian_many`` returned arrays
@@ -72,10 +71,11 @@ class Reference:
         """Sample the chunk of steps from ``k`` on."""
         end = k + self.CHUNK if self.steps is None else max(k + 1, min(k + self.CHUNK, self.steps))
         ts = np.arange(k, end) * self.dt  # the floats k * dt of the loop
-        q_d, v_d, a_d = self.sample_many(ts)
+        q_d, v_d, a_d = (np.asarray(rows, dtype=np.float64) for rows in self.sample_many(ts))
         x_d: Any = None
         if self.cartesian_many is not None:
             x_d = self.cartesian_many(ts)
+            x_d = None if x_d is None else np.asarray(x_d, dtype=np.float64)
         elif self.cartesian is not None:
             x_d = [self.cartesian(float(t)) for t in ts]
         m, nq, nv = len(ts), self.robot.nq, self.robot.nv
