@@ -155,7 +155,7 @@ def simulate(
     for device in devices:
         device.reset()
     theta_true = _true_parameters(controller, plant) if lyapunov else None
-    reference = Reference(trajectory, dt, robot)
+    reference = Reference(trajectory, dt, robot, steps=n_steps + 1)
     rec = Recorder(robot, n_steps // record_every + 1)
     ee = EndEffector(robot)
     meta = {
