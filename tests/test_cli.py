@@ -65,7 +65,9 @@ def test_simulate_prints_metrics_and_writes_npz_csv_html_and_figures(
         str(plots),
     )
     assert code == 0, err
-    assert err == ""  # no progress bar when stderr is not a terminal
+    # no progress bar when stderr is not a terminal; a 0.3 s run only warns that its window
+    # is shorter than the circle's period
+    assert all(line.startswith("rfel-pin: warning:") for line in err.splitlines()), err
     assert "RobustFEL('twolink'" in out and "scenario    paper:" in out
     assert "RMS Cartesian error [mm]" in out and "torque total variation [N m]" in out
     assert "last period (2 s)" in out

@@ -170,7 +170,8 @@ def test_compare_joint_trajectory_on_a_pendulum(
     out_dir = tmp_path / "cmp"
     argv = ["compare", str(urdf), "--trajectory", "joint", "--duration", "1", "--quiet"]
     code, out, err = run(capsys, *argv, "--out", str(out_dir))
-    assert code == 0 and err == "", err
+    assert code == 0, err
+    assert all(line.startswith("rfel-pin: warning:") for line in err.splitlines()), err
     assert "no Cartesian errors: the trajectory is joint-space" in out
     with (out_dir / "compare.csv").open() as f:
         rows = list(csv.DictReader(f))
