@@ -89,6 +89,12 @@ class TorqueActuator:
         self._held = np.zeros(self.nv)  # the command the drive held at the end of last period
         self._y = np.zeros(self.nv)  # the lag's output
 
+    def loop_delay(self, dt: float) -> float:
+        """The torque delay [s] this drive adds to a loop of period ``dt`` [s]: ``delay dt``
+        plus ``jitter`` (the latest a command arrives within its period) plus ``lag`` (a
+        first-order lag's phase ``atan(w lag)`` is at most that of a dead time ``lag``)."""
+        return self.delay * dt + self.jitter + self.lag
+
     def apply(self, t: float, tau: FloatArray) -> FloatArray:
         """The torque [N m] applied over the period that starts at ``t`` [s] (zero before the
         first command has come through the delay line)."""

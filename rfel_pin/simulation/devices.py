@@ -10,6 +10,9 @@ One control period of :func:`~rfel_pin.simulation.simulate`::
     controller.report_saturation(clipped)
     q, v         = engine.advance(q, v, tau, t, dt, substeps)
 
+Each device may state the delay it adds to the loop, ``loop_delay(dt)`` [s];
+:meth:`Devices.loop` adds them up into a :class:`~rfel_pin.loop.Loop`.
+
 A user's own loop keeps the same shape: on a real robot the driver is the sensor and the
 actuator, and the estimator is the same class as in simulation.  The ideal devices here
 change nothing, so a run without sensing conditions is the exact-sensor loop.
@@ -20,6 +23,7 @@ from __future__ import annotations
 from typing import NamedTuple, Protocol, runtime_checkable
 
 from .._validation import FloatArray
+from ..loop import Loop
 
 
 @runtime_checkable
@@ -96,6 +100,10 @@ class ExactSensor:
     ) -> tuple[FloatArray, FloatArray | None]:
         return q, v
 
+    def loop_delay(self, dt: float) -> float:
+        """No delay [s]."""
+        return 0.0
+
     def reset(self) -> None:
         pass
 
@@ -118,6 +126,10 @@ class PassThrough:
             )
         return q_m, v_m
 
+    def loop_delay(self, dt: float) -> float:
+        """No delay [s]."""
+        return 0.0
+
     def reset(self) -> None:
         pass
 
@@ -130,6 +142,10 @@ class IdealActuator:
 
     def apply(self, t: float, tau: FloatArray) -> FloatArray:
         return tau
+
+    def loop_delay(self, dt: float) -> float:
+        """No delay [s]."""
+        return 0.0
 
     def reset(self) -> None:
         pass
@@ -149,6 +165,25 @@ class Devices(NamedTuple):
     def ideal(cls) -> Devices:
         """Exact sensing, no estimator, ideal actuation."""
         return cls(ExactSensor(), PassThrough(), IdealActuator())
+
+    def loop(self, dt: float) -> Loop:
+        """The :class:`~rfel_pin.loop.Loop` these devices make at period ``dt`` [s]: each
+        device's ``loop_delay(dt)`` [s] (the sensor's as ``measurement_delay``, the
+        estimator's as ``velocity_lag``, the actuator's as ``torque_delay``).  A device that
+        does not state its delay (no ``loop_delay``) is taken at
+        :meth:`Loop.assumed <rfel_pin.loop.Loop.assumed>`'s value for its part (0 for a
+        sensor).  The ideal devices give :meth:`Loop.exact <rfel_pin.loop.Loop.exact>`."""
+        assumed = Loop.assumed(dt)
+
+        def part(device: object, default: float) -> float:
+            stated = getattr(device, "loop_delay", None)
+            return default if stated is None else float(stated(dt))
+
+        return Loop(
+            torque_delay=part(self.actuator, assumed.torque_delay),
+            measurement_delay=part(self.sensor, assumed.measurement_delay),
+            velocity_lag=part(self.estimator, assumed.velocity_lag),
+        )
 
     @property
     def is_ideal(self) -> bool:

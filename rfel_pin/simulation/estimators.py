@@ -103,6 +103,19 @@ class FilteredDifference:
         self._v = self._v + self.beta * (raw - self._v)
         return q, self._v.copy()
 
+    def velocity_lag(self) -> float:
+        """Low-frequency lag [s] of ``v_hat``: ``dt / 2 + (1 - beta) dt / beta`` for the
+        difference (``(1 - beta) dt / beta``, the filter alone, with ``velocity="driver"``),
+        the limit of :meth:`velocity_delay` as ``f -> 0``; the phase delay of the first-order
+        filter is largest there, so it is the lag :meth:`loop_delay` states."""
+        hold = 0.5 * self.dt if self.velocity == "difference" else 0.0
+        return hold + (1.0 - self.beta) * self.dt / self.beta
+
+    def loop_delay(self, dt: float) -> float:
+        """The lag [s] this estimator adds to a control loop (:class:`~rfel_pin.loop.Loop`'s
+        ``velocity_lag``): :meth:`velocity_lag`."""
+        return self.velocity_lag()
+
     def velocity_delay(self, f: float) -> float:
         """Phase delay [s] of ``v_hat`` behind the true velocity of a sine at ``f`` [Hz]
         sampled every ``dt`` (from the transfer function of the difference and the filter)."""
@@ -212,6 +225,16 @@ class KalmanVelocity:
             self._x = x
         out = self._out @ self._x
         return out[0].copy(), out[1].copy()
+
+    def loop_delay(self, dt: float) -> float:
+        """The lag [s] this estimator adds to a control loop (:class:`~rfel_pin.loop.Loop`'s
+        ``velocity_lag``): the largest :meth:`velocity_delay` (at least 0) over 64
+        frequencies from 0.1 Hz to ``sqrt 2 / (pi dt)``, the crossover of a loop without
+        delay at its budget (:meth:`~rfel_pin.loop.Loop.bandwidth`); its phase delay grows
+        with the frequency, and no loop's crossover lies above that one."""
+        top = math.sqrt(2.0) / (math.pi * self.dt)
+        freqs = np.geomspace(0.1, top, 64)
+        return max(0.0, max(self.velocity_delay(float(f)) for f in freqs))
 
     def velocity_delay(self, f: float) -> float:
         """Phase delay [s] of ``v_hat`` behind the true velocity of a sine at ``f`` [Hz]

@@ -116,6 +116,10 @@ class JointSensor:
             line.popleft()
         return line[0]
 
+    def loop_delay(self, dt: float) -> float:
+        """The measurement delay [s] of a loop of period ``dt`` [s]: ``delay dt``."""
+        return self.delay * dt
+
     @property
     def position_std(self) -> float:
         """Standard deviation of the position error [rad]: noise and quantization together."""

@@ -1,0 +1,275 @@
+"""A user's own loop with torque delay and a velocity filter: PD, computed torque, RobustFEL.
+
+The loop is written with the public API only (a :class:`~rfel_pin.Plant` advanced one control
+period at a time around :meth:`~rfel_pin.Controller.step`)::
+
+    q_m = encoder(q)                                   # 16-bit quantization
+    v_hat = low_pass(backward_difference(q_m), f)      # first-order, cutoff f [Hz]
+    tau_cmd = controller.step(t, q_m, v_hat, q_d, v_d, a_d)
+    tau = command of d periods ago                     # torque delay, zero at first
+    q, v = plant.advance(q, v, plant.saturate(tau), t, dt, substeps)
+
+Plant: the controller's URDF with 0.5 N m s/rad of viscous friction on every joint and the
+URDF effort limits; trajectory: the paper's circle on the two-link arm, the default circle
+elsewhere; start at rest at ``q_d(0)``; 6 s.  Figures per run:
+
+* ``rms``: RMS over the last 2 s of the true joint error ``||q_d - q||`` [rad];
+* ``tv``: mean over the run of ``||tau_k+1 - tau_k||_1``, the commanded torque [N m];
+* ``diverged``: the time [s] at which the state left ``|v| < 1e3`` rad/s, became non-finite,
+  or the controller raised (``None``: it did not).
+
+Gains: ``--gains defaults`` (today's constructors' defaults) or ``--gains derived`` (the
+bandwidths of :func:`rfel_pin.loop.loop_bandwidths` for the loop the run has, passed
+explicitly through today's constructors: see :func:`derived_controller`).
+
+Examples::
+
+    python benchmarks/delay_grid.py --arms panda,xarm7,twolink --delays 1,2,4 --filters 100 \
+        --out benchmarks/results/delay_grid_before.md
+    python benchmarks/delay_grid.py --gains derived --arms panda --delays 0,2,4 --filters 20,200
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, list_robots, load_robot
+from rfel_pin.exceptions import RfelError
+
+FRICTION_V = 0.5  # [N m s/rad], every joint
+DURATION = 6.0  # [s]
+LAST = 2.0  # [s], the RMS window
+COUNTS = 2**16  # encoder counts per revolution
+CONTROLLERS = ("pd", "computed_torque", "robust_fel")
+
+
+@dataclass
+class Cell:
+    """One run: arm, loop, controller and its figures (module docstring)."""
+
+    arm: str
+    dt: float
+    delay: int
+    cutoff: float
+    controller: str
+    rms: float
+    tv: float
+    diverged: float | None
+
+
+def trajectory(robot: Any) -> CircleTrajectory:
+    """The paper's circle on the two-link arm, the default circle elsewhere."""
+    if robot.name == "twolink":
+        return CircleTrajectory.paper(robot)
+    return CircleTrajectory(robot)
+
+
+def velocity_lag(dt: float, cutoff: float) -> float:
+    """Low-frequency delay [s] of the backward difference through the first-order low-pass
+    ``v += beta (v_raw - v)``, ``beta = 1 - exp(-2 pi f dt)``: ``dt / 2 + (1 - beta) dt / beta``."""
+    beta = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    return 0.5 * dt + (1.0 - beta) * dt / beta
+
+
+def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: float) -> Any:
+    """``name`` built with the bandwidths the loop's budget gives (:func:`rfel_pin.loop.
+    loop_bandwidths` for the loop of this run), passed through today's constructors.
+
+    * RobustFEL's ``K_D = kappa M(q0)`` when the diagonal's fastest mode (the median below)
+      exceeds ``bw.damping`` (every mode of ``s`` then at ``kappa`` at the start pose), else
+      the diagonal; the diagonal ``K_D = kappa diag(m)`` and PD's ``K_v = kappa diag(m)``,
+      ``K_p = (kappa/2)^2 diag(m)``: ``kappa = bw.kappa``, lowered until the fastest mode
+      ``dt lambda_max(M^-1 K_D)`` is at most ``bw.damping dt`` (the median over
+      :func:`robot_scales`'s poses, then at the start pose: what ``KD_BUDGET`` does today);
+    * computed torque: ``K_v = bw.kappa``, ``K_p = (bw.kappa/2)^2`` (its modes are ``K_v``);
+    * ``Lambda = bw.lam``, ``Gamma`` at the lowered ``kappa``
+      (:func:`default_adaptation_gain`);
+    * the layer: ``boundary_gain = dt bw.layer(kd)`` with ``kd = lambda_max(M(q0)^-1 K_D)``,
+      which today's cap uses as its share while ``kd dt + boundary_gain <= 1.5``.
+    """
+    from rfel_pin.controllers.defaults import (
+        default_adaptation_gain,
+        robot_scales,
+        sampled_gain,
+    )
+    from rfel_pin.loop import Loop, loop_bandwidths
+
+    loop = Loop(torque_delay=delay * dt, velocity_lag=velocity_lag(dt, cutoff))
+    bw = loop_bandwidths(loop, dt)
+    sc = robot_scales(robot, dt)
+    if name == "computed_torque":
+        return ComputedTorque(robot, dt=dt, K_p=(bw.kappa / 2) ** 2, K_v=bw.kappa)
+    kappa = bw.kappa
+    median = float(np.median([sampled_gain(m, kappa * sc.m, dt) for m in sc.mass_samples]))
+    M0 = robot.mass_matrix(trajectory(robot).sample(0.0)[0])
+    inertia_shape = median > bw.damping * dt and name == "robust_fel" and KD_SHAPE == "auto"
+    if inertia_shape:  # the diagonal does not fit the damping limit: K_D = kappa M(q0)
+        K_D = kappa * 0.5 * (M0 + M0.T)
+        share = kappa * dt  # every mode of M(q0)^-1 K_D at kappa
+    else:
+        if median > bw.damping * dt:  # the coupled cut, at the budget's damping limit
+            kappa *= bw.damping * dt / median
+        share = sampled_gain(M0, kappa * sc.m, dt)
+        if share > bw.damping * dt:  # the start pose (start_damping)
+            kappa *= bw.damping * dt / share
+            share = bw.damping * dt
+        K_D = np.diag(kappa * sc.m)
+    if name == "pd":
+        return PD(robot, dt=dt, K_p=(kappa / 2) ** 2 * sc.m, K_v=kappa * sc.m)
+    probe = RobustFEL(robot, dt=dt)
+    Gamma = default_adaptation_gain(robot, probe.basis, sc, kappa=kappa)
+    c = bw.layer(share / dt) * dt
+    return RobustFEL(robot, dt=dt, K_D=K_D, Lambda=bw.lam, Gamma=Gamma, boundary_gain=c)
+
+
+#: ``"auto"``: RobustFEL's ``K_D`` takes the inertia's shape ``kappa M(q0)`` where the
+#: diagonal does not fit the damping limit; ``"diag"``: always the diagonal, lowered.
+KD_SHAPE = os.environ.get("DELAY_GRID_KD", "auto")
+
+
+def run(
+    arm: str, dt: float, delay: int, cutoff: float, controller: str, gains: str = "defaults"
+) -> Cell:
+    """One run of the loop of the module docstring."""
+    robot = load_robot(arm)
+    if gains == "derived":
+        ctrl = derived_controller(controller, robot, dt, delay, cutoff)
+    else:
+        cls = {"pd": PD, "computed_torque": ComputedTorque, "robust_fel": RobustFEL}[controller]
+        ctrl = cls(robot, dt=dt)
+    plant = Plant(robot, friction_v=FRICTION_V)
+    traj = trajectory(robot)
+    q_d, _, _ = traj.sample(0.0)
+    q, v = np.array(q_d, dtype=float), np.zeros(robot.nv)
+    substeps = plant.auto_substeps(q, dt)
+    steps = int(round(DURATION / dt))
+    first = steps - int(round(LAST / dt))
+    step = 2.0 * math.pi / COUNTS
+    beta = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    line: deque[np.ndarray] = deque()
+    q_prev: np.ndarray | None = None
+    v_hat = np.zeros(robot.nv)
+    sq, tv, prev, diverged = 0.0, 0.0, None, None
+    for k in range(steps):
+        t = k * dt
+        q_d, v_d, a_d = traj.sample(t)
+        if k >= first:
+            e = q_d - q
+            sq += float(e @ e)
+        q_m = np.round(q / step) * step
+        raw = v_hat if q_prev is None else (q_m - q_prev) / dt
+        q_prev = q_m
+        v_hat = v_hat + beta * (raw - v_hat)
+        try:
+            tau_cmd = np.array(ctrl.step(t, q_m, v_hat, q_d, v_d, a_d), dtype=float)
+        except RfelError:
+            diverged = t
+            break
+        if prev is not None:
+            tv += float(np.abs(tau_cmd - prev).sum())
+        prev = tau_cmd
+        line.append(tau_cmd)
+        u = line.popleft() if len(line) > delay else np.zeros(robot.nv)
+        tau, clipped = plant.saturate(u)
+        ctrl.report_saturation(clipped)
+        q, v = plant.advance(q, v, tau, t, dt, substeps)
+        if not (np.isfinite(q).all() and np.isfinite(v).all()) or np.abs(v).max() > 1e3:
+            diverged = t
+            break
+    nan = math.nan
+    return Cell(
+        arm, dt, delay, cutoff, controller,
+        rms=math.sqrt(sq / (steps - first)) if diverged is None else nan,
+        tv=tv / (steps - 1) if diverged is None else nan,
+        diverged=diverged,
+    )  # fmt: skip
+
+
+def fmt(c: Cell) -> str:
+    """``rms / tv``, or ``diverges t s``."""
+    if c.diverged is not None:
+        return f"**diverges {c.diverged:.2f} s**"
+    return f"{c.rms:.2e} / {c.tv:.3g}"
+
+
+def table(cells: list[Cell], controllers: tuple[str, ...]) -> str:
+    """A markdown table, one row per arm and loop, one column per controller, and the
+    acceptance of issue 23 item 3 (RobustFEL finite, RMS <= computed torque's / 3, TV <= 2x
+    PD's) where the three ran."""
+    head = "| arm | dt [ms] | torque delay [periods] | filter [Hz] | "
+    head += " | ".join(f"{c}: RMS [rad] / TV [N m]" for c in controllers) + " | target met |"
+    lines = [head, "|" + "---|" * (5 + len(controllers))]
+    rows: dict[tuple[Any, ...], dict[str, Cell]] = {}
+    for c in cells:
+        rows.setdefault((c.arm, c.dt, c.delay, c.cutoff), {})[c.controller] = c
+    for (arm, dt, delay, cutoff), by in rows.items():
+        cols = [fmt(by[c]) if c in by else "-" for c in controllers]
+        ok = "-"
+        if set(CONTROLLERS) <= set(by):
+            r, ct, pd = by["robust_fel"], by["computed_torque"], by["pd"]
+            if r.diverged is not None:
+                ok = "no (diverges)"
+            else:
+                why = []
+                if ct.diverged is None and not r.rms <= ct.rms / 3:
+                    why.append(f"RMS {r.rms / ct.rms:.2f}x CT")
+                if pd.diverged is None and not r.tv <= 2 * pd.tv:
+                    why.append(f"TV {r.tv / pd.tv:.2f}x PD")
+                ok = "yes" if not why else "no (" + ", ".join(why) + ")"
+        lines.append(
+            f"| {arm} | {dt * 1e3:g} | {delay} | {cutoff:g} | " + " | ".join(cols) + f" | {ok} |"
+        )
+    return "\n".join(lines)
+
+
+def _floats(text: str) -> list[float]:
+    return [float(x) for x in text.split(",") if x]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--arms", default=",".join(list_robots()))
+    parser.add_argument("--delays", default="0,1,2,3,4", help="torque delays [periods]")
+    parser.add_argument("--filters", default="20,100,200", help="velocity cutoffs [Hz]")
+    parser.add_argument("--dts", default="0.001,0.002", help="control periods [s]")
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS))
+    parser.add_argument("--gains", choices=("defaults", "derived"), default="defaults")
+    parser.add_argument("--out", type=Path, help="write the table (markdown) here")
+    args = parser.parse_args(argv)
+    controllers = tuple(c for c in args.controllers.split(",") if c)
+    cells = []
+    start = time.perf_counter()
+    for arm in [a for a in args.arms.split(",") if a]:
+        for dt in _floats(args.dts):
+            for delay in [int(d) for d in _floats(args.delays)]:
+                for cutoff in _floats(args.filters):
+                    for name in controllers:
+                        c = run(arm, dt, delay, cutoff, name, args.gains)
+                        cells.append(c)
+                        print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",
+                              flush=True)  # fmt: skip
+    text = table(cells, controllers)
+    print(text)
+    if args.out:
+        command = "python benchmarks/delay_grid.py " + " ".join(argv or sys.argv[1:])
+        args.out.write_text(
+            f"# Delay grid ({args.gains} gains)\n\nMade by `{command}` "
+            f"({time.perf_counter() - start:.0f} s).  Loop: benchmarks/delay_grid.py's "
+            f"docstring; RMS over the last {LAST:g} s of {DURATION:g} s, TV the mean "
+            f"||tau_k+1 - tau_k||_1 per step.\n\n{text}\n"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
