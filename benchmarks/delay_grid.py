@@ -85,9 +85,10 @@ def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: flo
     """``name`` built with the bandwidths the loop's budget gives (:func:`rfel_pin.loop.
     loop_bandwidths` for the loop of this run), passed through today's constructors.
 
-    * RobustFEL's ``K_D = kappa M(q0)`` when the diagonal's fastest mode (the median below)
-      exceeds ``bw.damping`` (every mode of ``s`` then at ``kappa`` at the start pose), else
-      the diagonal; the diagonal ``K_D = kappa diag(m)`` and PD's ``K_v = kappa diag(m)``,
+    * RobustFEL's ``K_D = kappa M(q0)`` and PD's ``K_v = kappa M(q0)``, ``K_p = (kappa/2)^2
+      M(q0)`` when the diagonal's fastest mode (the median below) exceeds ``bw.damping``
+      (every mode then at ``kappa`` at the start pose), else the diagonal: ``K_D = kappa
+      diag(m)`` and PD's ``K_v = kappa diag(m)``,
       ``K_p = (kappa/2)^2 diag(m)``: ``kappa = bw.kappa``, lowered until the fastest mode
       ``dt lambda_max(M^-1 K_D)`` is at most ``bw.damping dt`` (the median over
       :func:`robot_scales`'s poses, then at the start pose: what ``KD_BUDGET`` does today);
@@ -112,9 +113,12 @@ def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: flo
     kappa = bw.kappa
     median = float(np.median([sampled_gain(m, kappa * sc.m, dt) for m in sc.mass_samples]))
     M0 = robot.mass_matrix(trajectory(robot).sample(0.0)[0])
-    inertia_shape = median > bw.damping * dt and name == "robust_fel" and KD_SHAPE == "auto"
+    inertia_shape = median > bw.damping * dt and KD_SHAPE == "auto"
     if inertia_shape:  # the diagonal does not fit the damping limit: K_D = kappa M(q0)
-        K_D = kappa * 0.5 * (M0 + M0.T)
+        M_sym = 0.5 * (M0 + M0.T)
+        if name == "pd":  # the same shape for PD: K_v = kappa M(q0), K_p = (kappa/2)^2 M(q0)
+            return PD(robot, dt=dt, K_p=(kappa / 2) ** 2 * M_sym, K_v=kappa * M_sym)
+        K_D = kappa * M_sym
         share = kappa * dt  # every mode of M(q0)^-1 K_D at kappa
     else:
         if median > bw.damping * dt:  # the coupled cut, at the budget's damping limit
