@@ -236,6 +236,69 @@ def table(cells: list[Cell], controllers: tuple[str, ...]) -> str:
     return "\n".join(lines)
 
 
+def paper_check() -> str:
+    """The paper's scenario (two-link, friction and disturbance, exact sensors, 1 ms) with
+    RobustFEL's defaults and with the gains :func:`rfel_pin.loop.loop_bandwidths` gives for
+    :meth:`Loop.exact() <rfel_pin.loop.Loop.exact>`, passed explicitly: last-period Cartesian
+    RMS [mm] and the robust torque's mean change per step [N m]."""
+    from rfel_pin import simulate
+    from rfel_pin.controllers.defaults import sampled_gain
+    from rfel_pin.loop import Loop, loop_bandwidths
+    from rfel_pin.simulation.scenario import paper_scenario
+
+    robot, dt = load_robot("twolink"), 1e-3
+    traj = CircleTrajectory.paper(robot)
+    bw = loop_bandwidths(Loop.exact(), dt)
+    base = RobustFEL(robot, dt=dt)
+    share = sampled_gain(robot.mass_matrix(traj.sample(0.0)[0]), base.K_D, dt)
+    c = bw.layer(share / dt) * dt
+    lines = [
+        f"K_D's share at q0 {share:.3f}; the budget's layer share {c:.3f}; today's c_eff "
+        f"{min(0.5, max(1.5 - share, 0.05)):.3f}; kappa {bw.kappa:g}, lam {bw.lam:g}",
+        "",
+        "| gains | RMS last period [mm] | tau_r change per step [N m] |",
+        "|---|---|---|",
+    ]
+    derived = RobustFEL(
+        robot, dt=dt, K_D=base.K_D, Lambda=bw.lam, Gamma=base.Gamma, boundary_gain=c
+    )
+    for label, ctrl in (("defaults", RobustFEL(robot, dt=dt)), ("budget, explicit", derived)):
+        m = simulate(robot, ctrl, traj, scenario=paper_scenario()).metrics()
+        lines.append(f"| {label} | {1e3 * m['rms_cart_last']:.4f} | {m['tau_r_tv_per_step']:.4f} |")
+    return "\n".join(lines)
+
+
+def exact_gains() -> str:
+    """Per registered arm at 1 and 2 ms on :meth:`Loop.exact() <rfel_pin.loop.Loop.exact>`:
+    the coupling ``A``, today's and the budget's ``kappa``, ``K_D``'s share at the start pose
+    (today's fitted default), today's layer share ``c_eff`` and the budget's
+    (``dt LoopBandwidths.layer``), and whether the diagonal's fastest mode fits the damping
+    limit (else the inertia's shape)."""
+    from rfel_pin.controllers.defaults import robot_scales, sampled_gain, start_damping
+    from rfel_pin.loop import Loop, loop_bandwidths
+
+    lines = [
+        "| arm | dt [ms] | A | today's kappa | budget's kappa | K_D share at q0 | "
+        "today's c_eff | budget's layer share | diagonal fits D |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for arm in list_robots():
+        robot = load_robot(arm)
+        q0 = trajectory(robot).sample(0.0)[0]
+        for dt in (1e-3, 2e-3):
+            sc, bw = robot_scales(robot, dt), loop_bandwidths(Loop.exact(), dt)
+            M0 = robot.mass_matrix(q0)
+            share = sampled_gain(M0, start_damping(sc, RobustFEL(robot, dt=dt).K_D, M0, dt), dt)
+            median = np.median([sampled_gain(m, bw.kappa * sc.m, dt) for m in sc.mass_samples])
+            lines.append(
+                f"| {arm} | {dt * 1e3:g} | {sc.coupling:.1f} | {sc.kappa:.1f} | {bw.kappa:.0f} | "
+                f"{share:.3f} | {min(0.5, max(1.5 - share, 0.05)):.3f} | "
+                f"{bw.layer(share / dt) * dt:.3f} | "
+                f"{'yes' if median <= bw.damping * dt else 'no'} |"
+            )
+    return "\n".join(lines)
+
+
 def _floats(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x]
 
@@ -249,11 +312,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
     parser.add_argument("--gains", choices=("defaults", "derived"), default="defaults")
     parser.add_argument("--out", type=Path, help="write the table (markdown) here")
+    parser.add_argument(
+        "--paper-check", action="store_true", help="only the paper scenario (paper_check)"
+    )
+    parser.add_argument("--exact-gains", action="store_true", help="only exact_gains()")
     args = parser.parse_args(argv)
+    if args.paper_check:
+        print(paper_check())
+        return 0
+    if args.exact_gains:
+        print(exact_gains())
+        return 0
     controllers = tuple(c for c in args.controllers.split(",") if c)
     cells = []
     start = time.perf_counter()
     for arm in [a for a in args.arms.split(",") if a]:
+        if load_robot(arm).nq != load_robot(arm).nv:  # encoders count one angle per joint
+            print(f"{arm}: skipped, continuous joints (nq != nv)", flush=True)
+            continue
         for dt in _floats(args.dts):
             for delay in [int(d) for d in _floats(args.delays)]:
                 for cutoff in _floats(args.filters):
