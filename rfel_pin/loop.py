@@ -189,9 +189,16 @@ class LoopBandwidths:
         """The robust layer's largest bandwidth [1/s], ``k lambda_max(P^1/2 M^-1 P^1/2)`` with
         ``k = rho_hat^2 / Phi``, next to a ``K_D`` whose fastest mode ``lambda_max(M^-1 K_D)``
         is ``kd_bandwidth`` [1/s]: what the budget leaves, ``budget - kd_bandwidth``, at most
-        :attr:`layer_limit`, and at least a tenth of that."""
+        :attr:`layer_limit`, and at least a tenth of ``min(layer_limit, budget)``."""
         rest = self.budget - kd_bandwidth
         return min(self.layer_limit, max(rest, 0.1 * min(self.layer_limit, self.budget)))
+
+    def layer_cap(self, inverse_inertia: float, kd_bandwidth: float) -> float:
+        """The sampled cap on the boundary layer [1/(N m)]: ``Phi_eff >= rho_hat^2 cap`` keeps
+        the layer's gain ``k = rho_hat^2 / Phi_eff`` within :meth:`layer`, ``cap =
+        inverse_inertia / layer(kd_bandwidth)`` with ``inverse_inertia = lambda_max(P^1/2
+        M(q0)^-1 P^1/2)`` [1/(kg m^2)] and ``kd_bandwidth = lambda_max(M(q0)^-1 K_D)`` [1/s]."""
+        return inverse_inertia / self.layer(kd_bandwidth)
 
 
 def loop_bandwidths(loop: Loop, dt: float) -> LoopBandwidths:

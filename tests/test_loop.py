@@ -128,6 +128,9 @@ def test_bandwidths_on_the_exact_loop_are_the_exact_sensor_defaults() -> None:
     # a K_D whose fastest mode takes 1000 /s leaves the budget's rest, 414 /s
     assert bw.layer(1000.0) == pytest.approx(1000 * (math.sqrt(2) - 1))
     assert bw.layer(5000.0) == pytest.approx(50.0)  # the floor: a tenth
+    # the cap of today's RobustFEL.boundary_cap, dt lambda_max / c with c = 0.5, on this loop
+    assert bw.layer_cap(3.0, 87.0) == pytest.approx(1e-3 * 3.0 / 0.5)
+    assert bw.layer_cap(3.0, 1200.0) == pytest.approx(3.0 / (1000 * math.sqrt(2) - 1200.0))
     two = loop_bandwidths(Loop.exact(), 2e-3)
     assert (two.kappa, two.lam, two.layer_limit) == pytest.approx((60.0, 40.0, 250.0))
 
