@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from rfel_pin import Robot, load_robot
-from rfel_pin.controllers import FEL, PD, RobustFEL, make_controller
+from rfel_pin.controllers import FEL, PD, AdaptiveFEL, RobustFEL, make_controller
+from rfel_pin.controllers.parts import BoundLeak
 from rfel_pin.exceptions import (
     FloatingBaseError,
     FrameNotFound,
@@ -179,9 +180,11 @@ CASES = [
          ("alpha", "positive")),
     Case("gain-Phi0-zero", lambda c: RobustFEL(c.arm, dt=1e-3, Phi0=0.0), InvalidGain,
          ("Phi0", "positive")),
-    Case("gain-sigma-negative", lambda c: RobustFEL(c.arm, dt=1e-3, sigma=-0.01), InvalidGain,
-         ("sigma", "non-negative")),
-    Case("gain-sigma_theta-negative", lambda c: RobustFEL(c.arm, dt=1e-3, sigma_theta=-1.0),
+    Case("part-sigma-negative", lambda c: BoundLeak(sigma=-0.01), InvalidInput,
+         ("BoundLeak sigma", "positive")),
+    Case("part-not-a-part", lambda c: RobustFEL(c.arm, dt=1e-3, parts=["NoiseBand"]),
+         InvalidInput, ("parts", "Part")),
+    Case("gain-sigma_theta-negative", lambda c: AdaptiveFEL(c.arm, dt=1e-3, sigma_theta=-1.0),
          InvalidGain, ("sigma_theta", "non-negative")),
     Case("gain-a0-negative", lambda c: RobustFEL(c.arm, dt=1e-3, a0=[-1.0, 0.0, 0.0]),
          InvalidInput, ("a0", ">= 0")),
@@ -375,8 +378,8 @@ CLI_CASES = [
      ("'mpc'", "robust_fel")),
     ("cli-unknown-basis", ["simulate", "twolink", "--basis", "neural"], ("'neural'", "table1")),
     ("cli-negative-gain", ["simulate", "twolink", "--gain", "K_D=-1"], ("K_D", "positive")),
-    ("cli-negative-sigma", ["simulate", "twolink", "--gain", "sigma=-0.1"],
-     ("sigma", "non-negative")),
+    ("cli-negative-gamma", ["simulate", "twolink", "--gain", "gamma=-0.1"],
+     ("gamma", "positive")),
     ("cli-unknown-gain", ["simulate", "twolink", "--gain", "K_x=1"], ("K_x", "K_D")),
     ("cli-bad-save-suffix", ["simulate", "twolink", "--save", "{folder}/run.txt"],
      ("run.txt", ".npz", ".csv")),

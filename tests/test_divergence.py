@@ -109,10 +109,10 @@ class Constant(PD):
         super().__init__(robot, dt=DT)
         self.value, self.start, self.count = np.asarray(tau, dtype=float), start, 0
 
-    def _compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
-        tau = super()._compute(t, q, v, q_d, v_d, a_d)
+    def update(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
+        signals = super().update(t, q, v, q_d, v_d, a_d)
         self.count += 1
-        return self.value if self.count > self.start else tau
+        return signals._replace(tau=self.value.copy()) if self.count > self.start else signals
 
 
 @pytest.mark.parametrize("factor, status", [(0.999, "completed"), (1.001, "diverged")])
@@ -199,10 +199,10 @@ def test_an_overflowing_estimate_is_named_as_the_cause(
     robot = cached_robot("twolink")
 
     class Overflow(rfel_pin.controllers.RobustFEL):
-        def _compute(self, *args: Any) -> Any:
-            tau = super()._compute(*args)
-            self.theta_hat[0] = np.inf
-            return tau
+        def update(self, *args: Any) -> Any:
+            signals = super().update(*args)
+            self.theta_hat = np.full_like(self.theta_hat, np.inf)
+            return signals
 
     with pytest.raises(SimulationDiverged) as info:
         simulate(robot, Overflow(robot, dt=DT), CircleTrajectory.paper(robot), 0.1)

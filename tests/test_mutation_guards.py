@@ -14,6 +14,7 @@ import pytest
 
 from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import RobustFEL
+from rfel_pin.controllers.parts import LayerCap
 from rfel_pin.controllers.robust_terms import robust_term
 from rfel_pin.simulation.divergence import DivergenceLimits
 
@@ -45,19 +46,19 @@ def test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget(
     layer's share is ``1.5 - 1.2 = 0.3 < c = 0.5``: the cap is ``dt lambda_max(M^-1) / 0.3``
     (P = I, M from CRBA at the first step's q), whether ``K_D`` was given to the constructor
     or assigned after the first step.  Mutants: "LOOP_BUDGET 1.5 -> 3" (built) and
-    "RobustFEL._derive keeps K_D's share of the first K_D" (assigned)."""
+    "LayerCap.derive keeps K_D's share of the first K_D" (assigned)."""
     robot = cached_robot("twolink")
     dt = 1e-3
     q0 = pin.neutral(robot.model) + 0.3
     m = _mass(robot, q0)
     k_d = (1.2 / dt) * m
-    ctrl = RobustFEL(robot, dt=dt, P=np.eye(robot.nv), K_D=k_d if when == "built" else None)
+    ctrl = RobustFEL(robot, dt=dt, parts=(LayerCap(),), K_D=k_d if when == "built" else None)
     zero = np.zeros(robot.nv)
     ctrl.step(0.0, q0, zero, q0, zero, zero)
     if when == "assigned":
         ctrl.K_D = k_d
     expected = dt * float(np.linalg.eigvalsh(np.linalg.inv(m)).max()) / (1.5 - 1.2)
-    assert ctrl.boundary_cap() == pytest.approx(expected, rel=1e-9)
+    assert ctrl.parts[0].cap == pytest.approx(expected, rel=1e-9)
 
 
 YAW_URDF = """<robot name="yaw">

@@ -85,9 +85,9 @@ class SpyPD(PD):
         super().__init__(robot, dt=DT)
         self.log = log
 
-    def _compute(self, *args: Any) -> Any:
+    def update(self, *args: Any) -> Any:
         self.log.append("compute")
-        return super()._compute(*args)
+        return super().update(*args)
 
     def report_saturation(self, saturated: bool) -> None:
         self.log.append("report")

@@ -25,6 +25,15 @@ import pytest
 
 from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import FEL, PD, AdaptiveFEL, RobustFEL
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    DesiredRegressor,
+    HybridDamping,
+    NoiseBand,
+    SaturationFreeze,
+    replace,
+    without,
+)
 from rfel_pin.exceptions import (
     ControllerDiverged,
     Diverged,
@@ -203,7 +212,9 @@ def test_saturation_report_freezes_and_relaxes_the_estimates(
     a0 = getattr(ctrl, "a0", np.zeros(3))
     ctrl.a_hat = a0 + 1.0
     ctrl.report_saturation(True)
-    k = DT * ctrl.saturation_relax
+    parts = getattr(ctrl, "parts", ())  # RobustFEL's relaxation is its SaturationFreeze's
+    relax = next((p.relax for p in parts if isinstance(p, SaturationFreeze)), None)
+    k = DT * (ctrl.saturation_relax if relax is None else relax)
     np.testing.assert_allclose(ctrl.theta_hat - ctrl.theta0, (1 - k) * offset, rtol=1e-12)
     a_expected = a0 + (1 - k) if hasattr(ctrl, "a0") else a0 + 1.0
     np.testing.assert_allclose(ctrl.a_hat, a_expected, rtol=1e-12)
@@ -216,9 +227,8 @@ def test_saturation_report_freezes_and_relaxes_the_estimates(
 
 
 def test_pure_freeze_keeps_the_estimates(twolink: Robot) -> None:
-    """With saturation_relax = 0 a saturated report changes nothing."""
-    ctrl = RobustFEL(twolink, dt=DT)
-    ctrl.saturation_relax = 0.0
+    """With SaturationFreeze(relax=0) a saturated report changes nothing."""
+    ctrl = RobustFEL(twolink, dt=DT, parts=replace(DEFAULT_PARTS, SaturationFreeze(relax=0.0)))
     ctrl.theta_hat += 1.0
     ctrl.a_hat = ctrl.a_hat + 1.0
     theta, a_hat = ctrl.theta_hat.copy(), ctrl.a_hat.copy()
@@ -238,7 +248,7 @@ LIMIT = 35.0  # N m: below the paper circle's transient needs, above its steady 
 
 #: RobustFEL on the paper's law (20), as before issue 14 (docs/sensing.md): the
 #: counterfactuals below show the wind-up and the wrong model on it.
-PAPER_LAW = {"regressor": "measured", "noise_width": 0.0}
+PAPER_LAW = {"parts": without(DEFAULT_PARTS, DesiredRegressor, HybridDamping, NoiseBand)}
 
 
 def _saturating_run(
@@ -285,17 +295,16 @@ def test_a_model_learnt_into_saturation_is_undone(twolink: Robot, circle: Circle
     tracks to below 1 mm, with that law and with the defaults.
 
     The frozen run's error is not a stable number: a wrong model held at the torque limit
-    amplifies rounding, and the readable and the compiled step (equal to 1e-12 per step,
-    tests/test_compiled.py) end it at 2.04 m and 0.023 m.  Hence the bound 10 mm, ten times
-    the relaxed runs' bound."""
+    amplifies rounding: two implementations of the same step, equal to 1e-12 per step, ended
+    it at 2.04 m and 0.023 m.  Hence the bound 10 mm, ten times the relaxed runs' bound."""
     scenario = paper_scenario().with_(
         payload=0.5016, friction_v=2.8935, friction_c=2.1701, disturbance_scale=0.568
     )
     q0 = circle.q_start + np.array([-0.0641, -0.0300])
     errors = {}
     for relax, options in ((0.0, PAPER_LAW), (100.0, PAPER_LAW), (100.0, {})):
-        ctrl = RobustFEL(twolink, dt=DT, **options)
-        ctrl.saturation_relax = relax
+        parts = replace(options.get("parts", DEFAULT_PARTS), SaturationFreeze(relax=relax))
+        ctrl = RobustFEL(twolink, dt=DT, parts=parts)
         result = simulate(twolink, ctrl, circle, 6.0, scenario=scenario, q0=q0)
         errors[relax, bool(options)] = result.metrics()["rms_cart_last"]
     assert errors[0.0, True] > 1e-2
@@ -514,17 +523,17 @@ def test_the_learned_inertia_of_the_panda_run_is_not_a_damping() -> None:
     rows: list[tuple[float, float, float]] = []
 
     class Logged(RobustFEL):
-        def _compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
-            tau = super()._compute(t, q, v, q_d, v_d, a_d)
+        def update(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
+            signals = super().update(t, q, v, q_d, v_d, a_d)
             if self.steps % 20 == 0:
                 z = np.zeros(robot.nv)
                 bias = self.basis.slotine_li(q_d, z, z, z) @ self.theta_hat
                 m_hat = np.column_stack(
                     [self.basis.slotine_li(q_d, z, z, u) @ self.theta_hat - bias for u in np.eye(7)]
                 )
-                ed = self.e_dot
+                ed = signals.e_dot
                 norm = math.sqrt(ed @ self.P @ ed)
-                k = max(0.0, 1.0 - self.noise_width * self.noise / norm) if norm > 0 else 0.0
+                k = max(0.0, 1.0 - signals.extras["band"] / norm) if norm > 0 else 0.0
                 m = robot.mass_matrix(q)
                 m0 = robot.mass_matrix(q_d)
 
@@ -538,7 +547,7 @@ def test_the_learned_inertia_of_the_panda_run_is_not_a_damping() -> None:
                         rate(self.K_D + k * m0 @ self.Lambda),
                     )
                 )
-            return tau
+            return signals
 
     scenario = paper_scenario(friction=False)
     simulate(robot, Logged(robot, dt=DT), CircleTrajectory(robot), 1.0, scenario=scenario)

@@ -1,7 +1,7 @@
 """The simulation loop records what a loop of public calls computes.
 
-``simulate()`` samples the trajectory by chunks and calls the controller's unchecked
-``_compute``; :func:`plain_run` here is the loop written with the public calls only
+``simulate()`` samples the trajectory by chunks and calls the controller's public
+``compute``; :func:`plain_run` here is the loop written with the public calls only
 (``Trajectory.sample``, ``Controller.step``, ``Plant.saturate``, ``Plant.advance``,
 Pinocchio's forward kinematics) and the divergence bound written from its definition
 (docs: ``rfel_pin.simulation.divergence``), and the two must agree sample by sample.  The
@@ -81,7 +81,7 @@ def plain_run(
         if k % record_every == 0:
             pin.forwardKinematics(model, data, q)
             x = pin.updateFramePlacement(model, data, robot.ee_frame_id).translation.copy()
-            theta = controller.theta_hat
+            theta = controller.last.theta_hat  # the step's weights, before any relaxation
             signals = {
                 "t": t,
                 "q": q,
@@ -252,11 +252,11 @@ class Scripted(PD):
         self.script, self.calls, self.reports = script, 0, []  # type: list[bool]
         self.out = np.zeros(robot.nv)
 
-    def _compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
-        super()._compute(t, q, v, q_d, v_d, a_d)
-        self.out[:] = self.script[self.calls]
+    def update(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
+        signals = super().update(t, q, v, q_d, v_d, a_d)
+        tau = np.array(self.script[self.calls], dtype=float)
         self.calls += 1
-        return self.out
+        return signals._replace(tau=tau)
 
     def report_saturation(self, saturated: bool) -> None:
         self.reports.append(saturated)
@@ -279,7 +279,7 @@ def test_clipping_is_plant_saturate_and_is_reported(
         -limit - ulp,
         limit - ulp,
         np.where(np.arange(robot.nv) == robot.nv - 1, 3.0, 0.0),  # the last joint only
-        np.where(np.arange(robot.nv) == 0, -np.inf, 0.1),
+        np.where(np.arange(robot.nv) == 0, -1e9, 0.1),
         -3.0 * limit,
         np.where(np.arange(robot.nv) == 1, np.nan, 0.0),  # clipped (a NaN), then diverged
     ]
@@ -287,7 +287,7 @@ def test_clipping_is_plant_saturate_and_is_reported(
     ctrl = Scripted(robot, np.array(script))
     result = simulate(robot, ctrl, CircleTrajectory(robot), 1.0, plant=plant, on_divergence="stop")
     assert result.status == "diverged" and result.n_samples == len(script)
-    for k, tau in enumerate(script):
+    for k, tau in enumerate(script[:-1]):  # the NaN torque never leaves the controller
         applied, flag = plant.saturate(tau)
         assert np.array_equal(result.tau[k], applied, equal_nan=True), k
         assert ctrl.reports[k] is flag, k

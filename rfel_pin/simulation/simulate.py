@@ -28,8 +28,8 @@ import numpy as np
 from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis, ColumnSubset, PinocchioBasis, Table1Basis
-from ..controllers.base import Controller
-from ..exceptions import InvalidInput, SimulationDiverged
+from ..controllers.base import Controller, Signals
+from ..exceptions import ControllerDiverged, InvalidInput, NonFiniteInput, SimulationDiverged
 from ..robot import Robot
 from .devices import Actuator, Devices, Engine, Estimator, Sensor
 from .divergence import DivergenceLimits, estimates_finite
@@ -191,7 +191,11 @@ def simulate(
                 lyap = controller.lyapunov(q, v, q_d, v_d, m_true, theta_true)  # type: ignore[attr-defined]
             q_m, v_m = sensor.measure(t, q, v)
             q_hat, v_hat = estimator.update(t, q_m, v_m)
-            signals = controller.compute(t, q_hat, v_hat, q_d, v_d, a_d)
+            try:
+                signals = controller.compute(t, q_hat, v_hat, q_d, v_d, a_d)
+            except (ControllerDiverged, NonFiniteInput):  # a non-finite input or torque
+                nan = np.full(robot.nv, math.nan)  # recorded, and stops the run below
+                signals = Signals(t, nan, nan, nan, nan, nan, nan, nan, math.nan, math.nan)
             tau_act = actuator.apply(t, signals.tau)
             tau, saturated = plant.saturate(tau_act)
             controller.report_saturation(saturated)
