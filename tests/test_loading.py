@@ -21,6 +21,7 @@ from rfel_pin.exceptions import (
     UnknownRobot,
 )
 from rfel_pin.loading import example_robot_data_dir, repo_robots_dir, robot_spec
+from rfel_pin.loading.registry import registry_urdf
 
 #: (nq, nv) of every named robot with its default locked joints.
 EXPECTED_SIZES = {
@@ -174,6 +175,38 @@ def test_load_by_path_matches_name(cached_robot: Callable[[str], Robot]) -> None
         np.testing.assert_array_equal(robot.parameters(), named.parameters())
         q = np.array([0.3, -0.7])
         np.testing.assert_allclose(robot.ee_position(q), named.ee_position(q), atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("attribute", "expected"),
+    [(' name="lab_arm"', "lab_arm"), (' name=""', "model"), (' name=" "', "model")],
+)
+def test_path_robot_named_by_urdf(tmp_path: Path, attribute: str, expected: str) -> None:
+    """A URDF path's robot (and its audit) is named by <robot name>, else by the file's stem."""
+    path = write_urdf(tmp_path / "model.urdf", "fixed")
+    path.write_text(path.read_text().replace('<robot name="test">', f"<robot{attribute}>"))
+    robot = load_robot(path)
+    assert robot.name == expected
+    assert robot.audit().robot == expected
+
+
+def test_urdf_without_robot_name_refused(tmp_path: Path) -> None:
+    """A <robot> without a name attribute is refused with urdfdom's reason and the fix."""
+    path = write_urdf(tmp_path / "model.urdf", "fixed")
+    path.write_text(path.read_text().replace('<robot name="test">', "<robot>"))
+    with pytest.raises(
+        RobotLoadError, match=r"No name given for the robot\. Fix: give the <robot>"
+    ):
+        load_robot(path)
+
+
+def test_registry_robot_keeps_registry_name(cached_robot: Callable[[str], Robot]) -> None:
+    """A registered arm is named by the registry even where its URDF's <robot name> differs."""
+    robot = cached_robot("xarm7")
+    assert robot.name == "xarm7"
+    path = registry_urdf(robot_spec("xarm7"))
+    assert 'robot name="UF_ROBOT"' in path.read_text()  # the same file, loaded by its path
+    assert load_robot(path).name == "UF_ROBOT"
 
 
 def test_path_default_ee_frame_is_last_frame(cached_robot: Callable[[str], Robot]) -> None:

@@ -246,7 +246,7 @@ def test_inspect_prints_the_audit_or_the_refusal(
     good = um.write(tmp_path / "g.urdf", um.mimic_gripper())
     assert inspect_main([str(good)]) == 0
     out = capsys.readouterr().out
-    assert "model audit of 'g'" in out and "right_finger_joint: mimics" in out
+    assert "model audit of 'gripper'" in out and "right_finger_joint: mimics" in out
     bad = um.write(tmp_path / "b.urdf", um.arm("b", [um.Body("j1", inertia=None)]))
     assert inspect_main([str(bad)]) == 2
     assert "UncontrollableModel" in capsys.readouterr().err

@@ -79,6 +79,10 @@ def load_robot(
         density: [kg/m^3] for ``inertia="geometry"`` (default 1000, water; aluminium 2700).
         package_dirs: folders holding ROS packages, searched first for ``package://`` meshes.
 
+    Returns:
+        The robot, named ``spec`` for a name from :func:`list_robots`, else after the URDF's
+        ``<robot name="...">`` (the file's stem when that attribute is missing or empty).
+
     Raises:
         UnknownRobot: ``spec`` is neither a known name nor a path (lists the valid names).
         RobotFileNotFound: the URDF path does not exist.
@@ -102,8 +106,9 @@ def load_robot(
         raise InvalidInput(f"density must be a positive number of kg/m^3; got {density!r}")
     if isinstance(package_dirs, (str, bytes, os.PathLike)):
         package_dirs = [package_dirs]
-    name, path, default_ee, registry_locked, source = _resolve(spec)
+    registry_name, path, default_ee, registry_locked, source = _resolve(spec)
     urdf = read_urdf(path)
+    name = registry_name or urdf.name
     dirs = package_dirs_for(path, package_dirs)
     audit = ModelAudit(robot=name, source=source, searched=[str(d) for d in dirs])
 
@@ -167,7 +172,10 @@ def package_dirs_for(urdf: Path, explicit: Sequence[str | os.PathLike[str]]) -> 
     return package_dirs(urdf, explicit)
 
 
-def _resolve(spec: str | os.PathLike[str]) -> tuple[str, Path, str | None, tuple[str, ...], str]:
+def _resolve(
+    spec: str | os.PathLike[str],
+) -> tuple[str | None, Path, str | None, tuple[str, ...], str]:
+    """(registry name, or None for a path; URDF file, default ee frame, locked joints, source)."""
     if isinstance(spec, str) and spec in _REGISTRY:
         entry = _REGISTRY[spec]
         return entry.name, registry_urdf(entry), entry.ee_frame, entry.locked_joints, entry.source
@@ -180,7 +188,7 @@ def _resolve(spec: str | os.PathLike[str]) -> tuple[str, Path, str | None, tuple
     path = Path(text).expanduser()
     if not path.is_file():
         raise RobotFileNotFound(f"URDF file {text!r} does not exist (or is not a file)")
-    return path.stem, path.resolve(), None, (), str(path.resolve())
+    return None, path.resolve(), None, (), str(path.resolve())
 
 
 def _refuse_floating_base(model: pin.Model, path: Path) -> None:

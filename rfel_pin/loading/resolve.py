@@ -111,7 +111,7 @@ def parse_reason(text: str) -> tuple[str, str]:
     """(urdfdom's own reason, the known fix or ``""``) from the text it printed."""
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     lines = [ln.removeprefix("Error:").strip() for ln in lines if not ln.startswith("at line")]
-    reason = " ".join(lines)
+    reason = " ".join(lines).rstrip(".")
     for pattern, fix in KNOWN_FIXES:
         match = re.search(pattern, reason)
         if match:

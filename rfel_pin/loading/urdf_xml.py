@@ -71,7 +71,7 @@ class Joint:
 
 @dataclass(frozen=True)
 class UrdfDescription:
-    """What a URDF file declares."""
+    """What a URDF file declares; ``name`` is ``<robot name>``, else the file's stem."""
 
     name: str
     links: dict[str, Link]
@@ -227,4 +227,5 @@ def read_urdf(path: Path) -> UrdfDescription:
         raise RobotLoadError(
             f"could not parse URDF {str(path)!r}: a number in it is malformed ({exc})"
         ) from exc
-    return UrdfDescription(root.get("name", path.stem), links, joints, root)
+    name = (root.get("name") or "").strip() or path.stem
+    return UrdfDescription(name, links, joints, root)
