@@ -42,6 +42,18 @@ def is_prismatic(joint: Any) -> bool:
     return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
 
 
+def _solve(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
+    """The solution ``x`` of ``matrix @ x = rhs``; where ``matrix`` is singular or not square,
+    the least-squares solution of minimum norm (so an iteration at a singular configuration
+    takes the step it can, and its residual tells whether the target was reached)."""
+    if matrix.shape[0] == matrix.shape[1]:
+        try:
+            return np.asarray(np.linalg.solve(matrix, rhs))
+        except np.linalg.LinAlgError:
+            pass
+    return np.asarray(np.linalg.lstsq(matrix, rhs, rcond=None)[0])
+
+
 def configuration(name: str, value: Any, robot: Robot) -> FloatArray:
     """Return ``value`` as a valid configuration of ``robot`` (shape, finiteness, unit norms)."""
     q = check.vector(name, value, robot.nq)
@@ -283,6 +295,12 @@ class ArmKinematics:
         jac = self.task_basis.T @ self.jacobian(q)[1]
         return float(np.linalg.svd(jac, compute_uv=False)[-1])
 
+    def task_rank(self, q: FloatArray) -> int:
+        """Number of task directions the end effector can move in at ``q``: singular values
+        of the task Jacobian above ``1e-8 reach`` [m/rad]."""
+        jac = self.task_basis.T @ self.jacobian(q)[1]
+        return int(np.sum(np.linalg.svd(jac, compute_uv=False) > 1e-8 * self.reach))
+
     def inertia_conditioning(self, q: FloatArray) -> float:
         """``sqrt(lambda_min(M) / lambda_max(M))`` at ``q``, in (0, 1].
 
@@ -329,7 +347,7 @@ class ArmKinematics:
             g = np.array(pin.difference(self.model, q, posture))
             gram = jt @ jt.T
             gram.flat[:: gram.shape[0] + 1] += self._lambda2
-            y = np.linalg.solve(gram, np.column_stack((e, jt @ g)))
+            y = _solve(gram, np.column_stack((e, jt @ g)))
             null = g - jt.T @ y[:, 1]
             err = float(np.linalg.norm(e))
             if err < self.tol and float(np.linalg.norm(null)) < 1e-10:
@@ -379,11 +397,7 @@ class ArmKinematics:
             if err < self.tol and float(np.linalg.norm(slack)) < 1e-12:
                 break
             matrix = np.vstack((basis.T @ jac, null.T))
-            rhs = np.concatenate((e, -slack))
-            if matrix.shape[0] == matrix.shape[1]:
-                dq = np.linalg.solve(matrix, rhs)
-            else:
-                dq = np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+            dq = _solve(matrix, np.concatenate((e, -slack)))
             q = np.array(pin.integrate(self.model, q, dq))
         return q, err
 

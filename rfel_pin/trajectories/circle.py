@@ -42,7 +42,7 @@ from .._validation import FloatArray
 from ..exceptions import UnreachableTrajectory
 from ..robot import Robot
 from ._fourier import FourierSeries
-from ._kinematics import ArmKinematics, configuration, is_prismatic
+from ._kinematics import JOINT_OPTION, ArmKinematics, configuration, is_prismatic
 from .base import Trajectory, TrajectorySample, check_time, check_times
 from .plane import center_of, normal_of, plane_axes
 
@@ -163,7 +163,10 @@ class CircleTrajectory(Trajectory):
                 except UnreachableTrajectory as exc:
                     reasons.append(f"around {_fmt(centre)} m: {exc}")
             raise UnreachableTrajectory(
-                f"no default circle found for {robot.name!r}; tried " + "; ".join(reasons)
+                f"no default circle found for {robot.name!r}; tried "
+                + "; ".join(reasons)
+                + f". Track a joint-space trajectory instead (JointTrajectory.sinusoid(robot)); "
+                f"{JOINT_OPTION}"
             )
         if post is None:
             post = kin.candidate_postures()[0]
@@ -307,6 +310,7 @@ class CircleTrajectory(Trajectory):
                     f"inverse kinematics cannot reach the circle point {_fmt(points[k])} m "
                     f"({self._where(k, n_points, T)}): residual {err:.2e} m; the point is "
                     f"{dist[k]:.4g} m from the base, the arm's reach is at most {kin.reach:.4g} m"
+                    + self._rank_deficit(q)
                 )
             qs.append(q)
         self._check_closed(np.array(pin.difference(kin.model, qs[0], qs[-1])))
@@ -329,6 +333,20 @@ class CircleTrajectory(Trajectory):
                     f"({self._where(k, n_points, T)}): {bad}"
                 )
         return qs, min(sigmas)
+
+    def _rank_deficit(self, q: FloatArray) -> str:
+        """Why the IK stopped at ``q`` if the end effector cannot move in every task direction
+        there (and what to do), else ``""``."""
+        kin = self._kin
+        rank, k = kin.task_rank(q), kin.task_basis.shape[1]
+        if rank >= k:
+            return ""
+        return (
+            f"; the end effector {kin.robot.ee_frame!r} moves in only {rank} of {k} directions "
+            f"where the IK stopped (position Jacobian of rank {rank}): choose an end-effector "
+            "frame off the last joint's axis (load_robot(path, ee_frame=...)) or track a "
+            "joint-space trajectory (JointTrajectory.sinusoid(robot))"
+        )
 
     def _check_closed(self, gap: FloatArray) -> None:
         """Refuse a joint path whose end differs from its start by ``gap`` (tangent vector)."""
