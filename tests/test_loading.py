@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import socket
+import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -14,9 +16,12 @@ from rfel_pin.exceptions import (
     FloatingBaseError,
     FrameNotFound,
     JointNotFound,
+    MissingDependency,
+    ModelWarning,
     RfelError,
     RobotFileNotFound,
     RobotLoadError,
+    UncontrollableModel,
     UnknownName,
     UnknownRobot,
 )
@@ -336,3 +341,47 @@ def test_locking_every_joint_is_refused() -> None:
     """Locking all the joints raises RobotLoadError: nothing would be left to control."""
     with pytest.raises(RobotLoadError, match="no movable joint"):
         load_robot("twolink", locked_joints=["joint1", "joint2"])
+
+
+# ---------------------------------------------------------------------------- geometry inertia
+#: One revolute joint moving a link whose only mass can come from its collision {shape}.
+SHAPE_ONLY_URDF = (
+    '<?xml version="1.0"?><robot name="one"><link name="base"/>'
+    '<joint name="j" type="revolute"><parent link="base"/><child link="body"/>'
+    '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+    '<link name="body">{shape}</link></robot>'
+)
+MESH = '<collision><geometry><mesh filename="body.stl"/></geometry></collision>'
+
+
+def test_geometry_inertia_of_a_mesh_without_trimesh_names_the_extra(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """inertia='geometry' on a mesh shape without trimesh installed raises MissingDependency
+    (an ImportError) naming trimesh, the mesh and the geometry extra, not "moves no mass"."""
+    (tmp_path / "body.stl").write_text("solid body\nendsolid body\n")
+    path = tmp_path / "mesh.urdf"
+    path.write_text(SHAPE_ONLY_URDF.format(shape=MESH))
+    monkeypatch.setitem(sys.modules, "trimesh", None)  # `import trimesh` raises ImportError
+    with pytest.raises(MissingDependency) as info:
+        load_robot(path, inertia="geometry")
+    message = str(info.value)
+    assert "'trimesh'" in message and str(tmp_path / "body.stl") in message
+    assert "pip install 'rfel-pin[geometry]'" in message
+    assert isinstance(info.value, ImportError)
+
+
+@pytest.mark.parametrize(("inertia", "suggested"), [("urdf", True), ("geometry", False)])
+def test_massless_joint_fix_suggests_geometry_only_when_not_tried(
+    tmp_path: Path, inertia: str, suggested: bool
+) -> None:
+    """A joint moving a link without <inertial> or shapes is UncontrollableModel; its fix
+    suggests inertia='geometry' unless that was the option used."""
+    path = tmp_path / "bare.urdf"
+    path.write_text(SHAPE_ONLY_URDF.format(shape=""))
+    with pytest.raises(UncontrollableModel) as info, warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        load_robot(path, inertia=inertia)
+    (finding,) = info.value.findings
+    assert "moves no mass" in finding.message and "locked_joints=['j'" in finding.fix
+    assert ("inertia='geometry'" in finding.fix) is suggested

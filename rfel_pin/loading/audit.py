@@ -267,11 +267,15 @@ def joint_findings(urdf: UrdfDescription, kept: set[str]) -> list[Finding]:
 
 
 def mass_matrix_findings(
-    model: pin.Model, configurations: list[np.ndarray], joint_links: dict[str, list[str]]
+    model: pin.Model,
+    configurations: list[np.ndarray],
+    joint_links: dict[str, list[str]],
+    geometry: bool = False,
 ) -> list[Finding]:
     """Errors for the joints that move no mass: ``M(q)`` singular at some ``q``.
 
-    ``joint_links``: joint name -> the links it moves (for the message).  A joint ``i``
+    ``joint_links``: joint name -> the links it moves (for the message); ``geometry``: the
+    model was loaded with ``inertia="geometry"`` (so the fix does not suggest it).  A joint ``i``
     moves no mass when ``M_ii(q) <= 1e-12 max_j M_jj(q)``; an ``M`` that is singular with
     every ``M_ii`` positive (two joints that make the same motion) names the joints of the
     null vector.
@@ -299,15 +303,20 @@ def mass_matrix_findings(
     for joint, why in bad.items():
         links = joint_links.get(joint, [])
         moved = f" (it moves {', '.join(repr(x) for x in links)})" if links else ""
+        estimate = (
+            "give them collision or visual shapes that can be read (see the notes on those links)"
+            if geometry
+            else "load with inertia='geometry' (optionally density=... in kg/m^3) to estimate "
+            "them from their shapes"
+        )
         found.append(
             Finding(
                 "error",
                 f"joint {joint!r}",
                 f"{why}{moved}: the inertia matrix M(q) is singular, so no controller gain "
                 f"and no simulated plant can be computed",
-                "give those links <inertial> elements, or load with inertia='geometry' "
-                "(optionally density=... in kg/m^3) to estimate them from their shapes, or "
-                f"lock the joint with locked_joints=[{joint!r}, ...]",
+                f"give those links <inertial> elements, or {estimate}, or lock the joint with "
+                f"locked_joints=[{joint!r}, ...]",
             )
         )
     return found

@@ -19,7 +19,6 @@ add up by the parallel-axis theorem ``I = sum R I_k R^T + m_k (|d|^2 1 - d d^T)`
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import FloatArray
+from ..exceptions import MissingDependency
 from .urdf_xml import Geometry, Link, UrdfDescription
 
 #: A solid: mass [kg], centre of mass [m] and inertia about it [kg m^2], in the link frame.
@@ -75,12 +75,17 @@ def primitive_solid(geom: Geometry, density: float) -> Solid | None:
 def mesh_solid(geom: Geometry, path: Path, density: float) -> Solid | None:
     """The solid of a mesh file through trimesh (its convex hull if it is not closed).
 
-    Returns ``None`` when trimesh is not installed or cannot read the file.
+    Returns ``None`` when trimesh cannot read the file.
+
+    Raises:
+        MissingDependency: trimesh is not installed (the ``geometry`` extra).
     """
     try:
         import trimesh
-    except ImportError:
-        return None
+    except ImportError as exc:
+        raise MissingDependency(
+            "trimesh", f"load_robot(..., inertia='geometry') on the mesh {str(path)!r}", "geometry"
+        ) from exc
     try:
         mesh: Any = trimesh.load(str(path), force="mesh")
         mesh.apply_scale(np.asarray(geom.size, dtype=float))
@@ -124,8 +129,6 @@ def link_solid(
                 solid = mesh_solid(g, path, density) if path is not None else None
             if solid is None or solid[0] <= 0:
                 skipped.append(g.filename or g.kind)
-                if g.kind == "mesh" and importlib.util.find_spec("trimesh") is None:
-                    skipped[-1] += " (meshes need trimesh: pip install 'rfel-pin[geometry]')"
             else:
                 solids.append(solid)
         if solids:
@@ -146,6 +149,9 @@ def fill_inertials(
     Returns:
         The new URDF text and, per link considered, how its inertia was obtained (or why it
         could not be).
+
+    Raises:
+        MissingDependency: a link to fill has a mesh shape and trimesh is not installed.
     """
     notes: dict[str, str] = {}
     elements = {e.get("name", ""): e for e in urdf.root.findall("link")}

@@ -90,6 +90,8 @@ def load_robot(
             or no single arm chain can be found.
         UncontrollableModel: the inertia matrix is singular (lists every joint and the fix).
         FloatingBaseError: the model has a floating base.
+        MissingDependency: ``inertia="geometry"`` on a mesh shape without trimesh installed
+            (the ``geometry`` extra).
         FrameNotFound / JointNotFound: ``ee_frame`` or a locked joint does not exist.
         InvalidInput: a bad argument type or value.
     """
@@ -147,7 +149,7 @@ def load_robot(
     if model.nv == 0:
         raise RobotLoadError(f"URDF {str(path)!r} has no movable joint left to control")
     audit.nq, audit.nv = int(model.nq), int(model.nv)
-    _physics(model, urdf, filled, audit)
+    _physics(model, urdf, filled, audit, geometry=inertia == "geometry")
     if audit.errors:
         raise UncontrollableModel(
             f"URDF {str(path)!r} cannot be controlled:\n"
@@ -403,9 +405,15 @@ def _rename_joint_frames(model: pin.Model, suffix: str) -> dict[str, str]:
 
 
 def _physics(
-    model: pin.Model, urdf: UrdfDescription, filled: dict[str, str], audit: ModelAudit
+    model: pin.Model,
+    urdf: UrdfDescription,
+    filled: dict[str, str],
+    audit: ModelAudit,
+    *,
+    geometry: bool,
 ) -> None:
-    """Link, joint and inertia-matrix findings of the (reduced) model."""
+    """Link, joint and inertia-matrix findings of the (reduced) model (``geometry``: loaded
+    with ``inertia="geometry"``)."""
     kept = {str(n) for n in list(model.names)[1:]}
     massless_bodies = {
         str(f.name)
@@ -430,7 +438,7 @@ def _physics(
     rng = np.random.default_rng(0)  # seeded: the same audit on every load
     qs = [pin.neutral(model)]
     qs += [pin.integrate(model, qs[0], rng.uniform(-np.pi, np.pi, model.nv)) for _ in range(3)]
-    audit.findings += mass_matrix_findings(model, qs, joint_links)
+    audit.findings += mass_matrix_findings(model, qs, joint_links, geometry)
     audit.findings.append(Finding("note", "end effector", f"{audit.ee_frame!r}: {audit.ee_reason}"))
     for joint, why in audit.locked.items():
         audit.findings.append(Finding("note", f"joint {joint!r}", f"locked: {why}"))
