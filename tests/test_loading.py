@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import socket
+import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -14,13 +16,17 @@ from rfel_pin.exceptions import (
     FloatingBaseError,
     FrameNotFound,
     JointNotFound,
+    MissingDependency,
+    ModelWarning,
     RfelError,
     RobotFileNotFound,
     RobotLoadError,
+    UncontrollableModel,
     UnknownName,
     UnknownRobot,
 )
 from rfel_pin.loading import example_robot_data_dir, repo_robots_dir, robot_spec
+from rfel_pin.loading.registry import registry_urdf
 
 #: (nq, nv) of every named robot with its default locked joints.
 EXPECTED_SIZES = {
@@ -176,6 +182,38 @@ def test_load_by_path_matches_name(cached_robot: Callable[[str], Robot]) -> None
         np.testing.assert_allclose(robot.ee_position(q), named.ee_position(q), atol=1e-15)
 
 
+@pytest.mark.parametrize(
+    ("attribute", "expected"),
+    [(' name="lab_arm"', "lab_arm"), (' name=""', "model"), (' name=" "', "model")],
+)
+def test_path_robot_named_by_urdf(tmp_path: Path, attribute: str, expected: str) -> None:
+    """A URDF path's robot (and its audit) is named by <robot name>, else by the file's stem."""
+    path = write_urdf(tmp_path / "model.urdf", "fixed")
+    path.write_text(path.read_text().replace('<robot name="test">', f"<robot{attribute}>"))
+    robot = load_robot(path)
+    assert robot.name == expected
+    assert robot.audit().robot == expected
+
+
+def test_urdf_without_robot_name_refused(tmp_path: Path) -> None:
+    """A <robot> without a name attribute is refused with urdfdom's reason and the fix."""
+    path = write_urdf(tmp_path / "model.urdf", "fixed")
+    path.write_text(path.read_text().replace('<robot name="test">', "<robot>"))
+    with pytest.raises(
+        RobotLoadError, match=r"No name given for the robot\. Fix: give the <robot>"
+    ):
+        load_robot(path)
+
+
+def test_registry_robot_keeps_registry_name(cached_robot: Callable[[str], Robot]) -> None:
+    """A registered arm is named by the registry even where its URDF's <robot name> differs."""
+    robot = cached_robot("xarm7")
+    assert robot.name == "xarm7"
+    path = registry_urdf(robot_spec("xarm7"))
+    assert 'robot name="UF_ROBOT"' in path.read_text()  # the same file, loaded by its path
+    assert load_robot(path).name == "UF_ROBOT"
+
+
 def test_path_default_ee_frame_is_last_frame(cached_robot: Callable[[str], Robot]) -> None:
     """Without ee_frame=, a URDF path uses the deepest frame of the last joint ("tool")."""
     robot = cached_robot("mixed_joints.urdf")
@@ -303,3 +341,47 @@ def test_locking_every_joint_is_refused() -> None:
     """Locking all the joints raises RobotLoadError: nothing would be left to control."""
     with pytest.raises(RobotLoadError, match="no movable joint"):
         load_robot("twolink", locked_joints=["joint1", "joint2"])
+
+
+# ---------------------------------------------------------------------------- geometry inertia
+#: One revolute joint moving a link whose only mass can come from its collision {shape}.
+SHAPE_ONLY_URDF = (
+    '<?xml version="1.0"?><robot name="one"><link name="base"/>'
+    '<joint name="j" type="revolute"><parent link="base"/><child link="body"/>'
+    '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+    '<link name="body">{shape}</link></robot>'
+)
+MESH = '<collision><geometry><mesh filename="body.stl"/></geometry></collision>'
+
+
+def test_geometry_inertia_of_a_mesh_without_trimesh_names_the_extra(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """inertia='geometry' on a mesh shape without trimesh installed raises MissingDependency
+    (an ImportError) naming trimesh, the mesh and the geometry extra, not "moves no mass"."""
+    (tmp_path / "body.stl").write_text("solid body\nendsolid body\n")
+    path = tmp_path / "mesh.urdf"
+    path.write_text(SHAPE_ONLY_URDF.format(shape=MESH))
+    monkeypatch.setitem(sys.modules, "trimesh", None)  # `import trimesh` raises ImportError
+    with pytest.raises(MissingDependency) as info:
+        load_robot(path, inertia="geometry")
+    message = str(info.value)
+    assert "'trimesh'" in message and str(tmp_path / "body.stl") in message
+    assert "pip install 'rfel-pin[geometry]'" in message
+    assert isinstance(info.value, ImportError)
+
+
+@pytest.mark.parametrize(("inertia", "suggested"), [("urdf", True), ("geometry", False)])
+def test_massless_joint_fix_suggests_geometry_only_when_not_tried(
+    tmp_path: Path, inertia: str, suggested: bool
+) -> None:
+    """A joint moving a link without <inertial> or shapes is UncontrollableModel; its fix
+    suggests inertia='geometry' unless that was the option used."""
+    path = tmp_path / "bare.urdf"
+    path.write_text(SHAPE_ONLY_URDF.format(shape=""))
+    with pytest.raises(UncontrollableModel) as info, warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        load_robot(path, inertia=inertia)
+    (finding,) = info.value.findings
+    assert "moves no mass" in finding.message and "locked_joints=['j'" in finding.fix
+    assert ("inertia='geometry'" in finding.fix) is suggested

@@ -79,6 +79,10 @@ def load_robot(
         density: [kg/m^3] for ``inertia="geometry"`` (default 1000, water; aluminium 2700).
         package_dirs: folders holding ROS packages, searched first for ``package://`` meshes.
 
+    Returns:
+        The robot, named ``spec`` for a name from :func:`list_robots`, else after the URDF's
+        ``<robot name="...">`` (the file's stem when that attribute is missing or empty).
+
     Raises:
         UnknownRobot: ``spec`` is neither a known name nor a path (lists the valid names).
         RobotFileNotFound: the URDF path does not exist.
@@ -86,6 +90,8 @@ def load_robot(
             or no single arm chain can be found.
         UncontrollableModel: the inertia matrix is singular (lists every joint and the fix).
         FloatingBaseError: the model has a floating base.
+        MissingDependency: ``inertia="geometry"`` on a mesh shape without trimesh installed
+            (the ``geometry`` extra).
         FrameNotFound / JointNotFound: ``ee_frame`` or a locked joint does not exist.
         InvalidInput: a bad argument type or value.
     """
@@ -102,8 +108,9 @@ def load_robot(
         raise InvalidInput(f"density must be a positive number of kg/m^3; got {density!r}")
     if isinstance(package_dirs, (str, bytes, os.PathLike)):
         package_dirs = [package_dirs]
-    name, path, default_ee, registry_locked, source = _resolve(spec)
+    registry_name, path, default_ee, registry_locked, source = _resolve(spec)
     urdf = read_urdf(path)
+    name = registry_name or urdf.name
     dirs = package_dirs_for(path, package_dirs)
     audit = ModelAudit(robot=name, source=source, searched=[str(d) for d in dirs])
 
@@ -142,7 +149,7 @@ def load_robot(
     if model.nv == 0:
         raise RobotLoadError(f"URDF {str(path)!r} has no movable joint left to control")
     audit.nq, audit.nv = int(model.nq), int(model.nv)
-    _physics(model, urdf, filled, audit)
+    _physics(model, urdf, filled, audit, geometry=inertia == "geometry")
     if audit.errors:
         raise UncontrollableModel(
             f"URDF {str(path)!r} cannot be controlled:\n"
@@ -167,7 +174,10 @@ def package_dirs_for(urdf: Path, explicit: Sequence[str | os.PathLike[str]]) -> 
     return package_dirs(urdf, explicit)
 
 
-def _resolve(spec: str | os.PathLike[str]) -> tuple[str, Path, str | None, tuple[str, ...], str]:
+def _resolve(
+    spec: str | os.PathLike[str],
+) -> tuple[str | None, Path, str | None, tuple[str, ...], str]:
+    """(registry name, or None for a path; URDF file, default ee frame, locked joints, source)."""
     if isinstance(spec, str) and spec in _REGISTRY:
         entry = _REGISTRY[spec]
         return entry.name, registry_urdf(entry), entry.ee_frame, entry.locked_joints, entry.source
@@ -180,7 +190,7 @@ def _resolve(spec: str | os.PathLike[str]) -> tuple[str, Path, str | None, tuple
     path = Path(text).expanduser()
     if not path.is_file():
         raise RobotFileNotFound(f"URDF file {text!r} does not exist (or is not a file)")
-    return path.stem, path.resolve(), None, (), str(path.resolve())
+    return None, path.resolve(), None, (), str(path.resolve())
 
 
 def _refuse_floating_base(model: pin.Model, path: Path) -> None:
@@ -395,9 +405,15 @@ def _rename_joint_frames(model: pin.Model, suffix: str) -> dict[str, str]:
 
 
 def _physics(
-    model: pin.Model, urdf: UrdfDescription, filled: dict[str, str], audit: ModelAudit
+    model: pin.Model,
+    urdf: UrdfDescription,
+    filled: dict[str, str],
+    audit: ModelAudit,
+    *,
+    geometry: bool,
 ) -> None:
-    """Link, joint and inertia-matrix findings of the (reduced) model."""
+    """Link, joint and inertia-matrix findings of the (reduced) model (``geometry``: loaded
+    with ``inertia="geometry"``)."""
     kept = {str(n) for n in list(model.names)[1:]}
     massless_bodies = {
         str(f.name)
@@ -422,7 +438,7 @@ def _physics(
     rng = np.random.default_rng(0)  # seeded: the same audit on every load
     qs = [pin.neutral(model)]
     qs += [pin.integrate(model, qs[0], rng.uniform(-np.pi, np.pi, model.nv)) for _ in range(3)]
-    audit.findings += mass_matrix_findings(model, qs, joint_links)
+    audit.findings += mass_matrix_findings(model, qs, joint_links, geometry)
     audit.findings.append(Finding("note", "end effector", f"{audit.ee_frame!r}: {audit.ee_reason}"))
     for joint, why in audit.locked.items():
         audit.findings.append(Finding("note", f"joint {joint!r}", f"locked: {why}"))
