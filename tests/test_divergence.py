@@ -102,6 +102,37 @@ def test_the_bounds_are_the_documented_scales(
     assert heavy_limits.torque[1] == pytest.approx(100.0 * 3e4)
 
 
+def test_exceeded_names_the_first_entry_beyond_its_bound(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """``exceeded(v, tau)`` is the first entry of ``[v; tau]`` whose size is above its bound
+    or that is not a number, as (quantity, joint), else None: at the bound passes, one ulp
+    beyond it, a NaN or an infinity of either sign stops, and of two entries beyond their
+    bounds the earlier one is named."""
+    robot = cached_robot("panda")
+    limits = DivergenceLimits.of(robot, robot.neutral())
+    n = robot.nv
+    bounds = np.concatenate((limits.velocity, limits.torque))
+
+    def first_beyond(x: Any) -> tuple[str, int] | None:  # the definition, entry by entry
+        for i in range(2 * n):
+            if np.isnan(x[i]) or abs(x[i]) > bounds[i]:
+                return ("v", i) if i < n else ("tau", i - n)
+        return None
+
+    assert limits.exceeded(np.zeros(n), np.zeros(n)) is None
+    assert limits.exceeded(limits.velocity.copy(), -limits.torque) is None  # at the bounds
+    for i in range(2 * n):
+        beyond = np.nextafter(bounds[i], np.inf)
+        for value in (beyond, -beyond, np.nan, np.inf, -np.inf, bounds[i]):
+            x = np.zeros(2 * n)
+            x[i] = value
+            x[(i + 5) % (2 * n)] = 2.0 * bounds[(i + 5) % (2 * n)]  # a second one, before or after
+            expected = first_beyond(x)
+            assert limits.exceeded(x[:n].copy(), x[n:].copy()) == expected, (i, value)
+    assert limits.exceeded(np.zeros(n), np.where(np.arange(n) == 3, np.nan, 0.0)) == ("tau", 3)
+
+
 class Constant(PD):
     """A PD whose torque is replaced by a constant from step ``start`` on."""
 

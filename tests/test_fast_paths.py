@@ -57,14 +57,16 @@ def _state(robot: Robot, seed: int = 0) -> tuple[Any, Any, Any]:
 def test_rk4_with_a_continuous_joint_keeps_pin_integrate(
     cached_robot: Callable[[str], Robot],
 ) -> None:
-    """With nq != nv the general loop runs: the result equals the plain loop exactly."""
+    """With nq != nv (pin.integrate on a continuous joint) the result equals the plain loop
+    to 1e-12 (the plant sums the stages in another order)."""
     robot = cached_robot("mixed_joints.urdf")
     assert robot.nq != robot.nv
     plant = Plant(robot, friction_v=0.3, friction_c=0.2)
     q, v, tau = _state(robot, 3)
     q_ref, v_ref = reference_advance(plant, q, v, tau, 0.0, 1e-3, 2)
     q_new, v_new = plant.advance(q, v, tau, 0.0, 1e-3, 2)
-    assert np.array_equal(q_new, q_ref) and np.array_equal(v_new, v_ref)
+    np.testing.assert_allclose(q_new, q_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(v_new, v_ref, rtol=1e-12, atol=1e-12)
 
 
 def test_chunked_trajectory_sampling_matches_per_step_sampling(
@@ -115,7 +117,7 @@ def test_copied_and_unpickled_controllers_step_like_the_original(
 
 
 def test_copied_plant_advances_like_the_original(cached_robot: Callable[[str], Robot]) -> None:
-    """A deep copy of a used plant rebuilds its RK4 workspace."""
+    """A deep copy of a used plant advances as the original does."""
     robot = cached_robot("panda")
     plant = robustness_scenario().plant(robot, 0)
     q, v, tau = _state(robot)

@@ -89,11 +89,6 @@ def world_readable_tmp() -> Iterator[Path]:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="numba's cache: importing rfel_pin.compiled raises RuntimeError 'cannot cache "
-    "function ...: no locator available' when neither the package folder nor HOME is writable",
-)
 def test_read_only_install_imports_and_steps_as_an_unprivileged_user(
     world_readable_tmp: Path,
 ) -> None:

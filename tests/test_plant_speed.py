@@ -10,6 +10,7 @@ continuous joint, and for the torque limits against ``np.clip``.
 from __future__ import annotations
 
 import copy
+import math
 import pickle
 from collections.abc import Callable
 from typing import Any
@@ -182,7 +183,8 @@ def test_rk4_step_on_a_linear_oscillator() -> None:
     model = pin.Model()
     model.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), "x")
     w, h = 3.0, 0.05
-    q, v = rk4_step(model, lambda q, v, t: -(w**2) * q, np.array([1.0]), np.array([0.0]), 0.0, h)
+    u = (None, None, None)  # no input
+    q, v = rk4_step(model, lambda q, v, u: -(w**2) * q, np.array([1.0]), np.array([0.0]), h, u)
     x = w * h
     assert q[0] == pytest.approx(1.0 - x**2 / 2 + x**4 / 24, abs=1e-15)
     assert v[0] == pytest.approx(w * (-x + x**3 / 6), abs=1e-15)
@@ -192,8 +194,9 @@ def test_rk4_step_on_a_linear_oscillator() -> None:
 def test_a_callable_is_called_at_the_stage_times(
     cached_robot: Callable[[str], Robot], name: str
 ) -> None:
-    """A user disturbance sees t, t + h/2 (twice), t + h per substep, and may return a
-    buffer of its own that it overwrites at the next call."""
+    """A user disturbance is sampled once at each stage time, t + k h/2 for k = 0 .. 2
+    substeps (the two middle stages of a substep share theirs), and may return a buffer of its
+    own that it overwrites at the next call."""
     robot = cached_robot(name)
     calls: list[float] = []
     buffer = np.zeros(robot.nv)
@@ -208,10 +211,21 @@ def test_a_callable_is_called_at_the_stage_times(
     calls.clear()  # Plant() called d(0) once to check it
     q_new, v_new = plant.advance(q, v, tau, 0.5, DT, 2)
     h = DT / 2
-    stages = [0.0, h / 2, h / 2, h]
-    assert calls == [0.5 + t for t in stages] + [(0.5 + h) + t for t in stages]
+    assert calls == [0.5, 0.5 + h / 2, 0.5 + h, (0.5 + h) + h / 2, 0.5 + 2 * h]
     q_ref, v_ref = reference_rk4(plant, q, v, tau, 0.5, DT, 2)
     np.testing.assert_allclose(v_new, v_ref, **TOL)
+
+
+def test_a_disturbance_may_return_a_list(cached_robot: Callable[[str], Robot]) -> None:
+    """A user's ``d(t)`` returning a plain list gives what the plain RK4 gives."""
+    robot = cached_robot("twolink")
+    plant = Plant(robot, friction_v=0.5, disturbance=lambda t: [math.sin(t), 0.5])
+    q, v, tau = _state(robot, 2)
+    for substeps in (1, 3):
+        q_ref, v_ref = reference_rk4(plant, q, v, tau, 0.2, DT, substeps)
+        q_new, v_new = plant.advance(q, v, tau, 0.2, DT, substeps)
+        np.testing.assert_allclose(q_new, q_ref, **TOL)
+        np.testing.assert_allclose(v_new, v_ref, **TOL)
 
 
 @pytest.mark.parametrize("name", ["twolink", "panda"])

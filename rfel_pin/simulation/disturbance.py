@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as check
-from .. import compiled
 from .._validation import FloatArray
 
 
@@ -33,8 +32,6 @@ class Sinusoids:
         self.phase = check.vector("phase", _broadcast("phase", phase, n), n)
 
     def __call__(self, t: float) -> FloatArray:
-        if compiled.AVAILABLE:  # the same, compiled (rfel_pin.compiled): a plant calls it 4x a step
-            return compiled.sinusoids(self.amplitude, self.omega, self.phase, t)
         return self.amplitude * np.sin(self.omega * t + self.phase)
 
     def scaled(self, factor: float) -> Sinusoids:

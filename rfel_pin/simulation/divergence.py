@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 
-from .. import compiled
 from .._validation import FloatArray
 from ..robot import Robot
 
@@ -110,15 +109,13 @@ class DivergenceLimits:
         """``(quantity, joint)`` of the first of ``v``, ``tau`` beyond its bound or not
         finite, or ``None``.  (``q`` cannot run away or become NaN while ``v`` stays
         finite and bounded.)"""
-        n = len(v)
-        if compiled.AVAILABLE:  # the same test, compiled (rfel_pin.compiled)
-            i = compiled.first_beyond(v, tau, self.bounds)
-            return None if i < 0 else ("v", i) if i < n else ("tau", i - n)
-        within = np.abs(np.concatenate((v, tau))) <= self.bounds  # False for a NaN
-        if within.all():
-            return None
-        i = int(np.flatnonzero(~within)[0])
-        return ("v", i) if i < n else ("tau", i - n)
+        # On Python floats: for a few joints cheaper than numpy's calls (run at every step).
+        values = v.tolist() + tau.tolist()
+        for i, (x, bound) in enumerate(zip(values, self.bounds.tolist(), strict=True)):
+            if not abs(x) <= bound:  # also for a NaN
+                n = len(v)
+                return ("v", i) if i < n else ("tau", i - n)
+        return None
 
     def describe(self, robot: Robot, quantity: str, joint: int | None, value: float) -> str:
         """What is out of bounds, in words: the signal, its joint, its value and its bound."""

@@ -236,9 +236,9 @@ class MujocoPlant:
             applied[joints.v_mj] = tau
             mujoco.mj_step(m, d, substeps)
         else:
-            ts = t + (0.5 * h) * np.arange(2 * substeps + 1, dtype=np.float64)
-            rows = self._disturbance_rows(ts)  # d at t_k, t_k + h/2, ..., t + dt
-            means = (rows[:-1:2] + 4.0 * rows[1::2] + rows[2::2]) * (1.0 / 6.0) + tau
+            # tau + d at t_k, t_k + h/2, ..., t + dt: the Pinocchio plant's stage times
+            rows = np.asarray(self._terms.applied(tau, t, h, substeps))
+            means = (rows[:-1:2] + 4.0 * rows[1::2] + rows[2::2]) * (1.0 / 6.0)
             for k in range(substeps):
                 applied[joints.v_mj] = means[k]
                 mujoco.mj_step(m, d)
@@ -250,11 +250,6 @@ class MujocoPlant:
         if identity:
             return qpos.copy(), qvel.copy()
         return joints.get(d)
-
-    def _disturbance_rows(self, ts: FloatArray) -> FloatArray:
-        """``d(ts[k])`` in row ``k``."""
-        dist = self.disturbance
-        return np.array([dist(tk) for tk in ts.tolist()], dtype=np.float64)  # type: ignore[misc]
 
     def stiffness(self, q: FloatArray) -> float:
         """Largest rate [1/s] of the explicitly integrated damping: ``lambda_max(M^-1 F_v)``.

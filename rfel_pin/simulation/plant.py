@@ -9,14 +9,13 @@ control period with the torque held, by :func:`rk4_step`.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from .. import _validation as check
-from .. import compiled
 from .._validation import FloatArray
 from ..robot import COULOMB_SMOOTHING, Robot
 from ..trajectories.base import check_time
@@ -28,29 +27,39 @@ Disturbance = Callable[[float], FloatArray]
 #: a MuJoCo model of the same URDF (``rfel_pin.simulation.mujoco_plant``, optional extra).
 ENGINES = ("pinocchio", "mujoco")
 
-#: ``qdd(q, v, t)``: the joint acceleration [rad/s^2] at state ``(q, v)`` and time ``t`` [s].
-Acceleration = Callable[[FloatArray, FloatArray, float], FloatArray]
+#: ``qdd(q, v, u)``: the joint acceleration [rad/s^2] at state ``(q, v)`` under the input ``u``.
+Acceleration = Callable[[FloatArray, FloatArray, Any], FloatArray]
 
 
 def rk4_step(
-    model: pin.Model, qdd: Acceleration, q: FloatArray, v: FloatArray, t: float, h: float
+    model: pin.Model,
+    qdd: Acceleration,
+    q: FloatArray,
+    v: FloatArray,
+    h: float,
+    u: Sequence[Any] | FloatArray,
 ) -> tuple[FloatArray, FloatArray]:
-    """One classical Runge-Kutta step of ``q' = v, v' = qdd(q, v, t)`` over ``h`` [s].
+    """One classical Runge-Kutta step of ``q' = v, v' = qdd(q, v, u(t))`` over ``h`` [s].
 
-    The configuration lives on the joints' manifold: every ``q + dt v`` of the textbook
-    scheme is ``pin.integrate(model, q, dt v)``, which for revolute and prismatic joints is
-    that sum and keeps a continuous joint's ``(cos, sin)`` pair on its circle.  ``q`` has
-    shape ``(nq,)``, ``v`` and the accelerations ``(nv,)``.
+    ``u = (u(t), u(t + h/2), u(t + h))`` is the input at the step's start, middle and end,
+    the times at which the scheme evaluates the time-dependent part of the dynamics (its two
+    middle stages share ``u(t + h/2)``).  The configuration lives on the joints' manifold:
+    every ``q + dt v`` of the textbook scheme is ``pin.integrate(model, q, dt v)``, which for
+    revolute and prismatic joints is that sum and keeps a continuous joint's ``(cos, sin)``
+    pair on its circle.  ``q`` has shape ``(nq,)``, ``v`` and the accelerations ``(nv,)``.
     """
-    a1 = qdd(q, v, t)
-    q2, v2 = pin.integrate(model, q, 0.5 * h * v), v + 0.5 * h * a1
-    a2 = qdd(q2, v2, t + 0.5 * h)
-    q3, v3 = pin.integrate(model, q, 0.5 * h * v2), v + 0.5 * h * a2
-    a3 = qdd(q3, v3, t + 0.5 * h)
-    q4, v4 = pin.integrate(model, q, h * v3), v + h * a3
-    a4 = qdd(q4, v4, t + h)
-    q_next = pin.integrate(model, q, (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
-    v_next = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    u_start, u_middle, u_end = u
+    c = 0.5 * h
+    a1 = qdd(q, v, u_start)
+    v2 = v + c * a1
+    a2 = qdd(pin.integrate(model, q, c * v), v2, u_middle)
+    v3 = v + c * a2
+    a3 = qdd(pin.integrate(model, q, c * v2), v3, u_middle)
+    v4 = v + h * a3
+    a4 = qdd(pin.integrate(model, q, h * v3), v4, u_end)
+    w = h / 6.0
+    q_next = pin.integrate(model, q, w * (v + v4 + 2.0 * (v2 + v3)))
+    v_next = v + w * (a1 + a4 + 2.0 * (a2 + a3))
     return q_next, v_next
 
 
@@ -116,11 +125,6 @@ class Plant:
             self.torque_limit = None
         else:
             self.torque_limit = _per_joint("torque_limit", torque_limit, n, positive=True)
-        #: Whether :meth:`advance` and :meth:`saturate` run compiled (a vector-space arm, numba
-        #: importable); ``False`` runs their readable forms (:func:`rk4_step`), which the
-        #: compiled ones are tested equal to.
-        self.compiled = compiled.AVAILABLE and robot.nq == robot.nv
-        self._rk4, self._no_disturbance = compiled.RowBuffer(compiled.RK4_ROWS, n), np.zeros(n)
 
     def friction(self, v: FloatArray) -> FloatArray:
         """``f(v) = F_v v + F_c tanh(v / v_eps)`` [N m], shape ``(nv,)`` (the smoothed sign of
@@ -135,21 +139,41 @@ class Plant:
         if self.torque_limit is None:
             return tau, False
         limit = self.torque_limit
-        if self.compiled:  # the same, compiled (rfel_pin.compiled)
-            return compiled.saturate(tau, limit)
         clipped = np.minimum(np.maximum(tau, -limit), limit)  # NaN propagates
-        return clipped, bool((clipped != tau).any())
+        # the flag on Python floats: for a few joints cheaper than a numpy reduction
+        beyond = any(
+            not abs(x) <= bound for x, bound in zip(tau.tolist(), limit.tolist(), strict=True)
+        )
+        return clipped, beyond
 
     def acceleration(self, q: FloatArray, v: FloatArray, tau: FloatArray, t: float) -> FloatArray:
-        """Forward dynamics of (9): ``qdd = M^-1 (tau - f(v) + d(t) - C v - g)`` [rad/s^2].
+        """Forward dynamics of (9) at time ``t`` [s]: :meth:`forward` under ``tau + d(t)``."""
+        u = tau if self.disturbance is None else tau + np.asarray(self.disturbance(t), float)
+        return self.forward(q, v, u)
 
-        Computed by Pinocchio's articulated-body algorithm, which returns a fresh ``(nv,)``
-        array.
-        """
-        total = tau - self.friction(v)
-        if self.disturbance is not None:
-            total = total + self.disturbance(t)
-        return pin.aba(self.model, self.data, q, v, total)
+    def forward(self, q: FloatArray, v: FloatArray, u: FloatArray) -> FloatArray:
+        """``qdd = M^-1 (u - f(v) - C v - g)`` [rad/s^2] under the applied torque ``u = tau +
+        d(t)`` [N m], by Pinocchio's articulated-body algorithm (a fresh ``(nv,)`` array)."""
+        return pin.aba(self.model, self.data, q, v, u - self.friction(v))
+
+    def applied(
+        self, tau: FloatArray, t: float, h: float, substeps: int
+    ) -> FloatArray | tuple[FloatArray, ...]:
+        """The applied torque ``tau + d`` [N m] at the RK4 stage times of ``substeps`` steps of
+        ``h`` [s] from ``t``: row ``2 k`` at the start ``t + k h`` of step ``k``, row ``2 k + 1``
+        at its middle, the last row at ``t + substeps h``; ``2 substeps + 1`` rows of ``(nv,)``
+        (``tau`` itself in every row without a disturbance)."""
+        rows = 2 * substeps + 1
+        d = self.disturbance
+        if d is None:
+            return (tau,) * rows
+        times = [t + k * h + j * (0.5 * h) for k in range(substeps) for j in (0, 1)]
+        times.append(t + substeps * h)
+        u = np.empty((rows, len(tau)))
+        for row, t_j in zip(u, times, strict=True):
+            row[:] = d(t_j)  # copied at once: a user's d may reuse its array
+        u += tau
+        return u
 
     def advance(
         self, q: Any, v: Any, tau: Any, t: float, dt: float, substeps: int
@@ -168,41 +192,10 @@ class Plant:
         """:meth:`advance` on checked inputs (what :func:`~rfel_pin.simulation.simulate`
         calls, having checked once)."""
         h = dt / substeps
-        if self.compiled:  # the same RK4 through rfel_pin.compiled, tested equal
-            return self._advance_compiled(q, v, tau, t, h, substeps)
-
-        def qdd(q: FloatArray, v: FloatArray, t: float) -> FloatArray:
-            return self.acceleration(q, v, tau, t)
-
+        u = self.applied(tau, t, h, substeps)
         for k in range(substeps):
-            q, v = rk4_step(self.model, qdd, q, v, t + k * h, h)
+            q, v = rk4_step(self.model, self.forward, q, v, h, u[2 * k : 2 * k + 3])
         return q, v
-
-    def _advance_compiled(
-        self, q: FloatArray, v: FloatArray, tau: FloatArray, t: float, h: float, substeps: int
-    ) -> tuple[FloatArray, FloatArray]:
-        """:meth:`advance` on a vector-space arm (``q + dt v`` is ``pin.integrate``): the stages
-        of :func:`rk4_step` with :meth:`acceleration`'s force and the state sums compiled
-        (:mod:`rfel_pin.compiled`), on the rows of one buffer (``_rk4``) written in place."""
-        model, data, aba, d = self.model, self.data, pin.aba, self._disturbance
-        x = self._rk4.array  # (RK4_ROWS, nv)
-        x_q, x_v, _, _, _, q_s, v_s, force, _, _ = self._rk4.views
-        F_v, F_c, v_eps, c = self.friction_v, self.friction_c, self.v_eps, 0.5 * h
-        for k in range(substeps):
-            t0 = t + k * h  # d(t) at every stage, as rk4_step calls it
-            compiled.rk4_begin(x, q, v, tau, F_v, F_c, v_eps, d(t0))
-            compiled.rk4_stage(x, 1, aba(model, data, x_q, x_v, force), c, v_eps, d(t0 + c))
-            compiled.rk4_stage(x, 2, aba(model, data, q_s, v_s, force), c, v_eps, d(t0 + c))
-            compiled.rk4_stage(x, 3, aba(model, data, q_s, v_s, force), h, v_eps, d(t0 + h))
-            compiled.rk4_end(x, aba(model, data, q_s, v_s, force), h)
-            q, v = x_q, x_v
-        return x_q.copy(), x_v.copy()
-
-    def _disturbance(self, t: float) -> FloatArray:
-        """``d(t)`` [N m] as a float array (a user's may return a list), zeros without one."""
-        if self.disturbance is None:
-            return self._no_disturbance
-        return np.asarray(self.disturbance(t), dtype=float)
 
     def stiffness(self, q: FloatArray) -> float:
         """Largest rate [1/s] of the friction dynamics at ``q``: ``lambda_max(M^-1 D)``.
