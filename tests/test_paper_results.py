@@ -7,6 +7,16 @@ import pytest
 
 import rfel_pin as rp
 from rfel_pin.controllers import FEL, PD, AdaptiveFEL, ComputedTorque, RobustFEL
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    BoundLeak,
+    DesiredRegressor,
+    HybridDamping,
+    NoiseBand,
+    WeightLeak,
+    replace,
+    without,
+)
 from rfel_pin.simulation import (
     Plant,
     Scenario,
@@ -26,6 +36,10 @@ def twolink() -> rp.Robot:
 @pytest.fixture(scope="module")
 def circle(twolink: rp.Robot) -> CircleTrajectory:
     return CircleTrajectory.paper(twolink)
+
+
+#: The law (20) on the measured state without the noise band; the other default parts kept.
+PAPER_LAW = without(DEFAULT_PARTS, DesiredRegressor, HybridDamping, NoiseBand)
 
 
 def _run(robot, ctrl, traj, scenario, duration=None, **kw):
@@ -67,8 +81,7 @@ def test_theorem1_ideal_error_keeps_falling_and_lyapunov_decreases(twolink, circ
         dt=1e-3,
         basis="pinocchio-rigid",
         alpha=0.2,
-        regressor="measured",
-        noise_width=0.0,
+        parts=PAPER_LAW,
     )
     res = simulate(
         twolink, ctrl, circle, 30.0, scenario=Scenario(torque_limit=False), lyapunov=True
@@ -94,8 +107,7 @@ def test_theorem1_from_zero_weights_lyapunov_decreases(twolink, circle) -> None:
         basis="pinocchio-rigid",
         theta0="zero",
         alpha=0.2,
-        regressor="measured",
-        noise_width=0.0,
+        parts=PAPER_LAW,
     )
     res = simulate(
         twolink, ctrl, circle, 10.0, scenario=Scenario(torque_limit=False), lyapunov=True
@@ -124,7 +136,11 @@ def test_sigma_modification_keeps_estimates_bounded(twolink, circle) -> None:
     sc = paper_scenario().with_(noise_std=0.5)
 
     def run(sigma: float, duration: float):
-        ctrl = RobustFEL(twolink, dt=1e-3, sigma=sigma, sigma_theta=sigma)
+        if sigma:
+            parts = replace(DEFAULT_PARTS, BoundLeak(sigma), WeightLeak(sigma))
+        else:
+            parts = without(DEFAULT_PARTS, BoundLeak, WeightLeak)
+        ctrl = RobustFEL(twolink, dt=1e-3, parts=parts)
         return simulate(twolink, ctrl, circle, duration, scenario=sc, record_every=100), ctrl
 
     res, ctrl = run(0.05, 300.0)

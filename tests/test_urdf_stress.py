@@ -17,6 +17,7 @@ import urdf_models as um
 
 from rfel_pin import CircleTrajectory, ComputedTorque, RobustFEL, Scenario, load_robot, simulate
 from rfel_pin.controllers.defaults import KD_BUDGET, robot_scales, sampled_gain
+from rfel_pin.controllers.parts import DEFAULT_PARTS, DesiredRegressor, HybridDamping, without
 from rfel_pin.exceptions import ModelWarning, RfelError, UnreachableTrajectory
 from rfel_pin.simulation.scenario import robustness_scenario
 
@@ -81,7 +82,7 @@ def test_default_damping_fits_the_sampled_loop_on_coupled_chains(tmp_path: Path)
         assert sampled_gain(sc.mass_samples[0], k_d, 1e-3) == pytest.approx(worst[0])
 
 
-def _chain12_run(tmp_path: Path, **options: str) -> Any:
+def _chain12_run(tmp_path: Path, **options: Any) -> Any:
     robot = _load(tmp_path, "chain12", um.continuous_chain(12))
     assert (robot.nq, robot.nv) == (24, 12)
     ctrl = RobustFEL(robot, dt=1e-3, **options)
@@ -92,7 +93,7 @@ def test_twelve_joint_chain_tracks_nominal(tmp_path: Path) -> None:
     """A 12-joint continuous chain (nq = 24, nv = 12) tracks the circle on the nominal plant
     with the model on the measured state: no divergence, the last period within 0.5 mm (0.16
     mm measured) and a bounded rho_hat over 4 s (two periods)."""
-    result = _chain12_run(tmp_path, regressor="measured")
+    result = _chain12_run(tmp_path, parts=without(DEFAULT_PARTS, DesiredRegressor, HybridDamping))
     assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] < 0.5e-3
     assert result.rho_hat.max() < 1e3
@@ -127,7 +128,8 @@ def test_twelve_joint_chain_needs_the_hybrid_damping_under_a_diagonal_k_d(tmp_pa
     traj, k_d = CircleTrajectory(robot), _fitted_diagonal(robot)
     rms = {}
     for regressor in ("hybrid", "desired"):
-        ctrl = RobustFEL(robot, dt=1e-3, K_D=k_d, regressor=regressor)
+        parts = DEFAULT_PARTS if regressor == "hybrid" else without(DEFAULT_PARTS, HybridDamping)
+        ctrl = RobustFEL(robot, dt=1e-3, K_D=k_d, parts=parts)
         result = simulate(robot, ctrl, traj, 4.0, on_divergence="stop")
         assert result.status == "completed"
         rms[regressor] = result.metrics()["rms_cart_last"]
