@@ -10,13 +10,13 @@ Every figure of benchmarks/results/chain_robustness.md is printed by one part of
     python benchmarks/chain_robustness.py long [--duration 20]   # RFEL per period
     python benchmarks/chain_robustness.py seeds [--seeds 1 2]    # other parameter draws
     python benchmarks/chain_robustness.py shaped            # RFEL with K_D = c M(q0)
-    python benchmarks/chain_robustness.py defaults          # RFEL's defaults since §9.18
+    python benchmarks/chain_robustness.py defaults          # RFEL's defaults since §9.9
 
 The parts before ``defaults`` study the diagonal default ``K_D = kappa diag(m)`` (fitted to the
 start pose) with ``Gamma`` at the lowered ``kappa``, RobustFEL's defaults when the study was
 made; they run it as :func:`diagonal_rfel`, so they still give the study's figures.  Since
 then the default ``K_D`` of a coupled chain is ``60 M(q0)`` with ``Gamma`` at 60 /s
-(docs/math.md §9.18): ``defaults`` runs that.
+(docs/math.md §9.9): ``defaults`` runs that.
 
 Each run is the default circle at dt = 1 ms, ``on_divergence="stop"``; the error is the
 last-period (2 s) Cartesian RMS unless a part says otherwise.  ``--json PATH`` appends the rows.
@@ -226,7 +226,7 @@ def part_shaped(robot: Any) -> None:
 
 
 def part_defaults(robot: Any, seeds: list[int]) -> None:
-    """RobustFEL's defaults since docs/math.md §9.18: ``K_D = 60 M(q0)`` at the first step and
+    """RobustFEL's defaults since docs/math.md §9.9: ``K_D = 60 M(q0)`` at the first step and
     ``Gamma`` at 60 /s; against computed torque at its default gains (60 /s since §10)."""
     run(robot, "RobustFEL defaults", RobustFEL(robot, dt=DT), "nominal")
     for seed in [0, *seeds]:

@@ -1,4 +1,4 @@
-"""RobustFEL's hybrid model (the default, docs/math.md §9.17) against the desired model alone.
+"""RobustFEL's hybrid model (the default, docs/math.md §9.13) against the desired model alone.
 
 For twolink, Panda and UR5 in the paper scenario, the paper scenario without friction and
 the robustness scenario (RobustFEL's other defaults, from rest at ``q_d(0)``, 4 s): the

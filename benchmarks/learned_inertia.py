@@ -1,4 +1,4 @@
-"""Why the hybrid model damps through the URDF's inertia, not the learned one (docs/math.md §9.17).
+"""Why the hybrid model damps through the URDF's inertia, not the learned one (docs/math.md §9.13).
 
 Runs RobustFEL's defaults on the Panda from rest on its circle under the paper's disturbance
 without friction (the run in which the hybrid model's bound estimate burst when its damping

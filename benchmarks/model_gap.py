@@ -3,7 +3,7 @@
 Runs RobustFEL on the synthetic 12-joint continuous chain of ``tests/test_urdf_stress.py``
 (nominal plant, exact sensors, the default circle, 4 s) and splits the mismatch
 ``(Y_SL(q, v, v_r, a_r) - Y_SL(q_d, v_d, v_d, a_d)) theta_hat`` into the change of each
-argument in turn, in the ``P^-1`` norm of the robust term [N m] (docs/math.md §9.17):
+argument in turn, in the ``P^-1`` norm of the robust term [N m] (docs/math.md §9.13):
 
 * ``q``: ``q_d`` -> ``q`` (inertia and gravity at the measured pose);
 * ``v_r``: ``v_d`` -> ``v_r`` (the reference velocity, ``Lambda e``);

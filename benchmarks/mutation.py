@@ -409,7 +409,7 @@ MUTANTS: tuple[Mutant, ...] = (
             f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",
         ),
     ),
-    # ---- the default K_D of a coupled chain (docs/math.md §9.18)
+    # ---- the default K_D of a coupled chain (docs/math.md §9.9)
     M(
         "start_damping keeps the diagonal on a coupled M",
         "rfel_pin/controllers/defaults.py",

@@ -193,7 +193,7 @@ def blowup_numbers(dt: float = 1e-3) -> dict[str, float]:
 def coupling(entries: tuple[Entry, ...], dt: float = 1e-3) -> list[str]:
     """``URDF  A  kappa`` per entry: the coupling ``A`` (``RobotScales.coupling``, the median of
     ``lambda_max(M^-1 diag m)``) that decides RobustFEL's inertia-shaped ``K_D`` above
-    ``COUPLING_LIMIT`` (docs/math.md §9.18), and the diagonal's ``kappa`` at ``dt``."""
+    ``COUPLING_LIMIT`` (docs/math.md §9.9), and the diagonal's ``kappa`` at ``dt``."""
     from rfel_pin.controllers.defaults import COUPLING_LIMIT, robot_scales
 
     lines = []
@@ -224,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
         "--blowup", action="store_true", help="print the continuous chain's sampled-loop shares"
     )
     parser.add_argument(
-        "--coupling", action="store_true", help="print each URDF's coupling A (docs/math.md §9.18)"
+        "--coupling", action="store_true", help="print each URDF's coupling A (docs/math.md §9.9)"
     )
     args = parser.parse_args(argv)
     if args.coupling:

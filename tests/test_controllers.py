@@ -152,7 +152,7 @@ def test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band(
 
 def test_hybrid_damping_does_not_depend_on_the_learned_weights(panda: rp.Robot) -> None:
     """The hybrid model's damping k M0(q_d) Lambda edot is the URDF's, whatever theta_hat is
-    (docs/math.md §9.17): with weights whose inertia is not positive definite (theta0
+    (docs/math.md §9.13): with weights whose inertia is not positive definite (theta0
     negated) the feedback part tau_pd is the same as with theta0.  Through the learned
     inertia this term was negative damping on the Panda (rho_hat burst to 1.5e5 N m)."""
     q, v, q_d, v_d, a_d = _state(panda, 3)

@@ -492,7 +492,7 @@ def test_panda_under_the_paper_disturbance_keeps_its_bound_estimate() -> None:
     """The Panda from rest on its circle, with the paper's disturbance on every joint (2 and
     1 N m sinusoids, no friction), 4 s of RobustFEL's defaults: no burst of the bound estimate
     (rho_hat stays below 1e3 N m; 20 measured) and the last period within 2 mm (1.25 mm).
-    The hybrid model's damping through the learned inertia (docs/math.md §9.17) burst here:
+    The hybrid model's damping through the learned inertia (docs/math.md §9.13) burst here:
     rho_hat 1.5e5 and Phi 1e8 at 0.46 s, 2.55 mm; through the URDF's it does not."""
     robot = load_robot("panda")
     scenario = paper_scenario(friction=False)
@@ -504,7 +504,7 @@ def test_panda_under_the_paper_disturbance_keeps_its_bound_estimate() -> None:
 
 
 def test_the_learned_inertia_of_the_panda_run_is_not_a_damping() -> None:
-    """The cause of the burst above (docs/math.md §9.17): in the same run, the weights'
+    """The cause of the burst above (docs/math.md §9.13): in the same run, the weights'
     inertia ``M_hat(q_d)`` (its columns ``Y(q_d, 0, 0, e_i) theta_hat - Y(q_d, 0, 0, 0)
     theta_hat``, numpy's eigenvalues here) becomes indefinite, and ``K_D + k M_hat Lambda``
     gives the velocity error's sampled loop a growing mode (``min Re eig(dt M^-1 (K_D + k

@@ -85,7 +85,7 @@ def test_the_committed_grid_meets_the_issue_targets() -> None:
 def test_the_panda_under_the_ur_preset_meets_the_smoothness_target() -> None:
     """The grid's tightest cell, run fresh (30 s, seed 0): the Panda under the ``ur`` preset,
     RobustFEL's torque varies at most twice PD's per step (0.706 against 0.711 measured; 0.934
-    with the model on the desired trajectory alone, the default before docs/math.md §9.17),
+    with the model on the desired trajectory alone, the default before docs/math.md §9.13),
     and its RMS is at most computed torque's / 3."""
     runs = {c: study.user_loop("panda", "ur", c, 30.0) for c in ("pd", "computed_torque")}
     rfel = study.user_loop("panda", "ur", "robust_fel", 30.0)

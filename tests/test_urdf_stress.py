@@ -39,7 +39,7 @@ def no_fixed_divergence_limit(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_continuous_chain_bound_does_not_blow_up(tmp_path: Path, k_d: str) -> None:
     """On a 5-joint continuous chain (nominal plant, default circle and gains) RobustFEL's
     bound rho_hat and layer Phi stay bounded and s does not flip sign every step: under the
-    default K_D (60 M(q0) there, docs/math.md §9.18) and under the diagonal ``kappa diag(m)``
+    default K_D (60 M(q0) there, docs/math.md §9.9) and under the diagonal ``kappa diag(m)``
     given as the user's own, with kappa lowered for the coupled M (18.9 /s).
 
     Before the fix rho_hat went 6 -> 4e1 and Phi 0.2 -> 12 between 4.0 and 4.6 s (then to
@@ -99,8 +99,8 @@ def test_twelve_joint_chain_tracks_nominal(tmp_path: Path) -> None:
 
 
 def test_twelve_joint_chain_tracks_nominal_under_the_defaults(tmp_path: Path) -> None:
-    """The same chain under RobustFEL's defaults (the hybrid model, docs/math.md §9.17, and the
-    inertia-shaped K_D of §9.18): the same claims (0.015 mm and rho_hat <= 13 measured)."""
+    """The same chain under RobustFEL's defaults (the hybrid model, docs/math.md §9.13, and the
+    inertia-shaped K_D of §9.9): the same claims (0.015 mm and rho_hat <= 13 measured)."""
     result = _chain12_run(tmp_path)
     assert result.status == "completed"
     assert result.metrics()["rms_cart_last"] < 0.5e-3
@@ -119,7 +119,7 @@ def _fitted_diagonal(robot: Any) -> np.ndarray:
 
 
 def test_twelve_joint_chain_needs_the_hybrid_damping_under_a_diagonal_k_d(tmp_path: Path) -> None:
-    """Why the model is hybrid (docs/math.md §9.17): under a diagonal K_D (the fitted
+    """Why the model is hybrid (docs/math.md §9.13): under a diagonal K_D (the fitted
     ``kappa diag(m)``, as a user's own diagonal gains would be) the chain tracks with the
     hybrid model (0.165 mm measured) and misses with the model on the desired trajectory alone
     (2.66 mm): the heavy mode's start transient is damped mostly by ``k M0 Lambda edot``."""
@@ -144,7 +144,7 @@ def _crba(robot: Any, q: np.ndarray) -> np.ndarray:
 
 def test_default_damping_takes_the_inertia_shape_on_a_coupled_chain(tmp_path: Path) -> None:
     """On the 12-joint chain (kappa lowered below 3 /s for a diagonal K_D) RobustFEL's default
-    K_D becomes 60 M(q0) at the first step (docs/math.md §9.18): every mode of M(q0)^-1 K_D
+    K_D becomes 60 M(q0) at the first step (docs/math.md §9.9): every mode of M(q0)^-1 K_D
     decays at 60 /s (eigenvalues by numpy), its Gamma is (60 / kappa)^2 times AdaptiveFEL's;
     a K_D given by the user is kept, and reset() restores the unfitted default."""
     from rfel_pin import AdaptiveFEL

@@ -107,7 +107,7 @@ class Controller(ABC):
     Actuator saturation: after each step, tell the controller whether its torque was
     clipped with :meth:`report_saturation`; the learning controllers then freeze their
     learning laws and relax their estimates towards ``theta0`` and ``a0`` (anti-wind-up,
-    docs/math.md §9).  A non-finite torque from :meth:`step` or :meth:`compute` raises
+    docs/math.md §9.16).  A non-finite torque from :meth:`step` or :meth:`compute` raises
     :class:`~rfel_pin.exceptions.ControllerDiverged` instead of reaching the actuators.
     """
 
@@ -302,7 +302,7 @@ class Controller(ABC):
         torque is applied, and learning through the clipping winds the estimates up.  The
         relaxation undoes a wrong model that is itself holding the actuators at their limits;
         the price is that a saturation much longer than ``1 / r`` forgets what was learned.
-        ``saturation_relax = 0`` is a pure freeze (docs/math.md §9; the measurements behind
+        ``saturation_relax = 0`` is a pure freeze (docs/math.md §9.16; the measurements behind
         the default are in docs/robustness.md).
         """
         self.saturated = bool(saturated)

@@ -20,7 +20,7 @@ by the sampling rate:
   median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``; real arms up to about 19,
   continuous chains 53 to 420).  Beyond ``COUPLING_LIMIT = 30`` a diagonal gain fits only at a
   ``kappa`` that starves the chain's heavy modes, and RobustFEL's default takes the inertia's
-  shape at its first step instead (:func:`start_damping`, docs/math.md §9.18);
+  shape at its first step instead (:func:`start_damping`, docs/math.md §9.9);
 * ``lambda = min(40, 0.1 / dt)`` [1/s] — ``Lambda = lambda I``: the error filter's corner
   at 2/3 of ``kappa``'s own sampling cap ``0.15 / dt``, so ``lambda <= 2 kappa / 3`` at any
   period down to 400 Hz (``0.04 / dt`` before: at 500 Hz it halved ``lambda`` to 20 /s for no
@@ -139,7 +139,7 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
 KD_BUDGET = 1.0
 
 #: The coupling ``A`` (:attr:`RobotScales.coupling`) beyond which RobustFEL's default ``K_D``
-#: takes the inertia's shape (:func:`start_damping`).  Measured (docs/math.md §9.18): the
+#: takes the inertia's shape (:func:`start_damping`).  Measured (docs/math.md §9.9): the
 #: registered arms up to 15.7 (xArm 7), the other URDFs of docs/urdf_corpus.md up to 18.6,
 #: continuous chains of 5 to 12 joints 53 to 420; at dt = 1 ms a diagonal fits without
 #: lowering ``kappa`` up to 16.7.
@@ -156,7 +156,7 @@ def start_damping(
     scales: RobotScales, K_D: FloatArray, M_start: FloatArray, dt: float
 ) -> FloatArray:
     """RobustFEL's default ``K_D`` fitted to the start pose, ``M_start = M(q0)`` [kg m^2]
-    (nv, nv), at its first step (docs/math.md §9.18) [N m s/rad], (nv, nv).
+    (nv, nv), at its first step (docs/math.md §9.9) [N m s/rad], (nv, nv).
 
     * The diagonal default ``K_D = kappa diag(m)`` is kept, lowered by ``KD_BUDGET / share``
       when its share ``dt lambda_max(M_start^-1 K_D)`` at ``q0`` exceeds ``KD_BUDGET`` (a

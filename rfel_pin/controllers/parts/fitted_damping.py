@@ -14,7 +14,7 @@ if TYPE_CHECKING:
 
 class FittedDamping(Part):
     """At the first step, the default ``K_D = kappa diag(m)`` is fitted to ``M0 = M(q0)``
-    (:func:`~rfel_pin.controllers.defaults.start_damping`, docs/math.md §9): lowered to the
+    (:func:`~rfel_pin.controllers.defaults.start_damping`, docs/math.md §9.9): lowered to the
     sampled loop's budget at ``q0``, or, on an arm too coupled for a diagonal gain, replaced by
     ``bandwidth M0`` (every mode of ``s`` then decays at the sampling bandwidth at ``q0``),
     with the default ``Gamma`` taken at that bandwidth too.  A ``K_D`` or ``Gamma`` given by

@@ -27,7 +27,7 @@ class WeightedNorm(Part):
     Proof: unchanged.  State the modelling-error bound in the dual norm, ``||eps||_{P^-1} <=
     rho``; Cauchy–Schwarz gives ``s^T eps <= ||s||_P rho``, and ``s^T tau_r`` is
     ``rho_hat ||s||_P`` or ``rho_hat^2 ||s||_P^2 / Phi``: (23)-(27) hold word for word with
-    ``||s||`` read as ``||s||_P`` (docs/math.md §9).  Off: leave it out (``P = I``, the paper).
+    ``||s||`` read as ``||s||_P`` (docs/math.md §9.8).  Off: leave it out (``P = I``, the paper).
 
     Args:
         P: an SPD weight (scalar, vector or ``nv x nv``); default ``diag(m) / max(m)``.
