@@ -19,7 +19,7 @@ class DesiredRegressor(Part):
     friction.
 
     Proof: the difference ``(Y_SL(q, v, v_r, a_r) - Y_d) theta`` is, on a bounded set, at most
-    ``z1 ||ebar|| + z2 ||ebar||^2``: the form of the bound (15), so ``rho_hat`` covers it as
+    ``z1 ||ebar|| + z2 ||ebar||^2``: the form of the bound (14)-(15), so ``rho_hat`` covers it as
     part of the modelling error and (22)-(27) hold with that error enlarged (the bound must
     then exist on the set the state stays in: a semi-global result).  Off: leave it out.
     """

@@ -22,7 +22,7 @@ class HybridDamping(Part):
     ``M0`` (positive definite whatever ``theta_hat`` is: the learned inertia is not, and then
     the same term is a negative damping).
 
-    Proof: ``s^T M0 Lambda edot`` is a known term of the closed loop (12); it enters (22)'s
+    Proof: ``s^T M0 Lambda edot`` is a known term of the closed loop (11); it enters (22)'s
     derivative as part of the modelling error ``eps`` (bounded by ``z ||ebar||`` on a bounded
     set), so (22)-(27) hold with ``rho`` enlarged by ``||M0 Lambda||``.  Off: leave it out.
     """

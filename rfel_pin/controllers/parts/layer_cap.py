@@ -24,7 +24,7 @@ class LayerCap(Part):
     """The layer (19) is evaluated in is at least ``rho_hat^2 cap`` wide, so the inner case's
     gain ``rho_hat^2 / Phi_eff`` is at most ``1 / cap`` [N m s/rad]::
 
-        cap   = dt lambda_max(P^1/2 M0^-1 P^1/2) / c_eff     [1/(N m)], M0 = M(q0)
+        cap   = dt lambda_max(P^1/2 M0^-1 P^1/2) / c_eff     [1/(N m s)], M0 = M(q0)
         c_eff = min(c, max(LOOP_BUDGET - dt lambda_max(M0^-1 K_D), c / 10))
 
     Once ``rho_hat^2 cap`` exceeds ``Phi`` and ``rho_hat ||s||_P`` stays inside the layer, the

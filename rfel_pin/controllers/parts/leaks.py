@@ -19,8 +19,9 @@ class BoundLeak(Part):
     Without it ``a_hat`` never decreases (its rate is never negative), so measurement noise
     or a transient ratchets the bound up for good.
 
-    Proof (the paper's own): (24) gains ``-sigma a_tilde^T a_hat <= -sigma/2 ||a_tilde||^2 +
-    sigma/2 ||a||^2``, so ``Vdot`` is negative outside a set of size ``sigma ||a||^2``: the
+    Proof (the paper's own): (24) gains ``sigma a_tilde^T a_hat / gamma <= -sigma/(2 gamma)
+    ||a_tilde||^2 + sigma/(2 gamma) ||a||^2``, so ``Vdot`` is negative outside a set of size
+    ``sigma ||a||^2 / gamma``: the
     errors and ``a_tilde`` are uniformly ultimately bounded, not convergent.  Off: leave it
     out.
 
@@ -48,7 +49,7 @@ class WeightLeak(Part):
     over a period the weights would integrate), fading as ``s`` leaves it; nothing without a
     band (:class:`NoiseBand`).
 
-    Proof: (20)'s cancellation in (24) gains ``-sigma_b theta_tilde^T (theta_hat - theta0)``;
+    Proof: (20)'s cancellation in (24) gains ``+sigma_b theta_tilde^T (theta_hat - theta0)``;
     as for (28), ``Vdot`` is negative outside a set of size ``sigma ||theta - theta0||^2``,
     so the weights stay bounded near ``theta0`` along what the trajectory does not excite.
     Off: leave it out.

@@ -14,7 +14,7 @@ if TYPE_CHECKING:
 class SaturationFreeze(Part):
     """While the actuators clip the torque (``ctrl.report_saturation(True)``), (20) and (21)
     are not integrated, and each saturated period moves ``theta_hat`` and ``a_hat`` towards
-    ``theta0`` and ``a0`` by ``x -= dt relax (x - x0)``.
+    ``theta0`` and ``a0`` by ``x -= min(1, dt relax) (x - x0)``.
 
     The error measured at a step is the response to the torque of the previous period; when
     that torque was clipped, the error reflects the actuator, not the model, and learning
