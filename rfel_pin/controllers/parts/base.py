@@ -111,9 +111,7 @@ class Part:
         """The rate of ``a_hat`` (21), changed."""
         return a_dot
 
-    def weights(
-        self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float
-    ) -> FloatArray:
+    def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
         """The weights after (20)'s Euler step, changed."""
         return theta
 

@@ -61,9 +61,7 @@ class WeightLeak(Part):
     def __init__(self, sigma: float = 0.01) -> None:
         self.sigma = check.positive("WeightLeak sigma", sigma)
 
-    def weights(
-        self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float
-    ) -> FloatArray:
+    def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
         if band <= 0.0:
             return theta
         rate = self.sigma * (1.0 if s_norm <= band else band / s_norm)  # [1/s]
