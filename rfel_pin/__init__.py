@@ -28,6 +28,7 @@ from .exceptions import (
     UnreachableTrajectory,
 )
 from .loading import list_robots, load_robot
+from .loop import Loop
 from .robot import Robot
 from .simulation import Plant, Scenario, SimulationResult, paper_scenario, simulate
 from .trajectories import CircleTrajectory, JointTrajectory, Trajectory, TrajectoryLike
@@ -35,6 +36,7 @@ from .trajectories import CircleTrajectory, JointTrajectory, Trajectory, Traject
 __version__ = "0.1.0"
 
 __all__ = [
+    "Loop",
     "FEL",
     "PD",
     "AdaptiveFEL",

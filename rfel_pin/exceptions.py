@@ -101,6 +101,11 @@ class ModelWarning(UserWarning):
     """The model audit at load found suspect physics or missing files (warned once)."""
 
 
+class LoopWarning(RuntimeWarning):
+    """A controller saw its own loop oscillate and grow: the loop is slower than declared (a
+    torque delay or a velocity-filter lag larger than its ``loop=``)."""
+
+
 class MetricsWindowWarning(UserWarning):
     """A trajectory's ``period`` cannot be the final window of a run's metrics (it is longer
     than the run, or not a positive number): the metrics use the default window instead."""

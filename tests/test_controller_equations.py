@@ -70,8 +70,10 @@ class _Reference:
         m_inv = np.linalg.inv(m)
         lam = float(np.linalg.eigvals(m_inv @ c.P).real.max())  # = lambda_max(P^1/2 M^-1 P^1/2)
         kd_share = c.dt * float(np.linalg.eigvals(np.linalg.solve(m, c.K_D)).real.max())
-        gain = _part(c, LayerCap).gain
-        c_eff = min(gain, max(1.5 - kd_share, 0.1 * gain))
+        # the exact loop's budget: the whole feedback's share 2 sin(pi/4), the layer's at most
+        # 1/2 (docs/math.md §10)
+        gain = 0.5
+        c_eff = min(gain, max(2 * math.sin(math.pi / 4) - kd_share, 0.1 * gain))
         return c.dt * lam / c_eff
 
     def regressor(self, q, v, v_r, a_r):  # type: ignore[no-untyped-def]

@@ -43,9 +43,10 @@ def test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget(
     cached_robot: Callable[[str], Robot], when: str
 ) -> None:
     """With ``K_D = (1.2 / dt) M(q0)`` (``K_D``'s share ``dt lambda_max(M^-1 K_D) = 1.2``) the
-    layer's share is ``1.5 - 1.2 = 0.3 < c = 0.5``: the cap is ``dt lambda_max(M^-1) / 0.3``
+    layer's share is what the exact loop's budget ``2 sin(pi/4)`` leaves, ``1.414 - 1.2 < 0.5``:
+    the cap is ``dt lambda_max(M^-1) / (2 sin(pi/4) - 1.2)``
     (P = I, M from CRBA at the first step's q), whether ``K_D`` was given to the constructor
-    or assigned after the first step.  Mutants: "LOOP_BUDGET 1.5 -> 3" (built) and
+    or assigned after the first step.  Mutants: "the budget ignores K_D" (built) and
     "LayerCap.derive keeps K_D's share of the first K_D" (assigned)."""
     robot = cached_robot("twolink")
     dt = 1e-3
@@ -57,7 +58,8 @@ def test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget(
     ctrl.step(0.0, q0, zero, q0, zero, zero)
     if when == "assigned":
         ctrl.K_D = k_d
-    expected = dt * float(np.linalg.eigvalsh(np.linalg.inv(m)).max()) / (1.5 - 1.2)
+    share = 2 * np.sin(np.pi / 4) - 1.2
+    expected = dt * float(np.linalg.eigvalsh(np.linalg.inv(m)).max()) / share
     assert ctrl.parts[0].cap == pytest.approx(expected, rel=1e-9)
 
 

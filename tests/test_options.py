@@ -85,12 +85,12 @@ def _s(ctrl: RobustFEL, q_d: Any = Q_D, v_d: Any = V_D) -> np.ndarray:
 
 @pytest.mark.parametrize("c", [0.5, 0.125])
 def test_boundary_gain_sets_the_sampled_layer(twolink: rp.Robot, c: float) -> None:
-    """The LayerCap part with gain ``c``: the layer is at least
+    """The LayerCap part with the share ``c``: the layer is at least
     ``rho^2 dt lambda_max(M(q)^-1) / c`` wide (P = I, M at the first step's q, from CRBA),
     and the inner case of (19) uses it: ``tau_r = rho^2 s / Phi_eff``."""
     rho, v_d = 5.0, V + np.array([0.01, -0.005])  # q_d = q: s = v_d - v, small
     ctrl = _robust_first_step(
-        twolink, Q, v_d, a0=(rho, 0.0, 0.0), Phi0=1e-6, parts=(LayerCap(gain=c),)
+        twolink, Q, v_d, a0=(rho, 0.0, 0.0), Phi0=1e-6, parts=(LayerCap(share=c),)
     )
     m = _sym(pin.crba(twolink.model, twolink.model.createData(), Q))
     phi_eff = rho**2 * 1e-3 * np.linalg.eigvalsh(np.linalg.inv(m)).max() / c

@@ -6,6 +6,7 @@ arm with an inertia ratio of 1e6, a 1-DOF pendulum, massless links, a mimic grip
 
 from __future__ import annotations
 
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -16,10 +17,13 @@ import pytest
 import urdf_models as um
 
 from rfel_pin import CircleTrajectory, ComputedTorque, RobustFEL, Scenario, load_robot, simulate
-from rfel_pin.controllers.defaults import KD_BUDGET, robot_scales, sampled_gain
+from rfel_pin.controllers.defaults import robot_scales, sampled_gain
 from rfel_pin.controllers.parts import DEFAULT_PARTS, DesiredRegressor, HybridDamping, without
 from rfel_pin.exceptions import ModelWarning, RfelError, UnreachableTrajectory
 from rfel_pin.simulation.scenario import robustness_scenario
+
+#: The exact loop's damping limit as a share of the period, 2 sin(pi/6) (docs/math.md §10).
+KD_BUDGET = 2 * math.sin(math.pi / 6)
 
 
 def _load(tmp_path: Path, name: str, text: str, **kwargs: object):  # noqa: ANN202
@@ -176,11 +180,10 @@ def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
     tmp_path: Path, dt: float
 ) -> None:
     """The coupling A, the median over the sampled poses of lambda_max(M^-1 diag m)
-    (eigenvalues of M^-1 diag m by numpy), is what decides the inertia-shaped K_D, at any dt:
-    the registered arms (A <= 16) keep the diagonal default even where a 500 or 250 Hz loop
-    lowers their kappa (the Panda: 41 /s at 2 ms), the 5- and 12-joint chains (A >= 50) do
-    not."""
-    from rfel_pin.controllers.defaults import COUPLING_LIMIT
+    (eigenvalues of M^-1 diag m by numpy), decides the inertia-shaped K_D: M is too coupled
+    for a diagonal when fitting the exact loop's damping limit 1 / dt (2 sin(pi/6) / dt) would
+    take kappa = min(60, 0.15 / dt) below half, A kappa > 2 / dt.  The 5- and 12-joint chains
+    (A >= 50) are, at every dt; the registered arms are not at 1 and 2 ms."""
     from rfel_pin.loading import list_robots
 
     robots = {name: load_robot(name) for name in list_robots()}
@@ -196,7 +199,12 @@ def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
         )
         assert sc.coupling == pytest.approx(a, rel=1e-9), name
         chain = name.startswith("chain")
-        assert sc.coupled is chain and (a > 50 if chain else a < COUPLING_LIMIT / 1.5), (name, a)
+        kappa = min(60.0, 0.15 / dt)
+        assert sc.coupled == bool(a * kappa > 2.0 / dt), (name, a)
+        if chain:
+            assert sc.coupled and a > 50, (name, a)
+        elif dt < 3e-3:
+            assert not sc.coupled, (name, a)
 
 
 def test_default_diagonal_damping_is_lowered_to_the_budget_at_the_start_pose(

@@ -6,6 +6,7 @@ from typing import Any
 
 from .._validation import FloatArray
 from ..bases import Basis
+from ..loop import Loop
 from ..robot import Robot
 from .base import Signals
 from .gains import Gain
@@ -23,7 +24,7 @@ class AdaptiveFEL(SlotineLiController):
     docs/math.md §6.)
 
     Args:
-        robot, dt, basis, theta0, Lambda, K_D, Gamma: see
+        robot, dt, loop, basis, theta0, Lambda, K_D, Gamma: see
             :class:`~rfel_pin.controllers.learning.SlotineLiController`.
         sigma_theta: leak [1/s] of the weights towards ``theta0`` (the sigma-modification
             (28) applied to the weights: ``theta_hat_dot = Gamma (Y^T s - sigma_theta
@@ -41,6 +42,7 @@ class AdaptiveFEL(SlotineLiController):
         robot: Robot,
         *,
         dt: float,
+        loop: Loop | None = None,
         basis: str | Basis | None = None,
         theta0: str | Any = "nominal",
         Lambda: Any = None,
@@ -51,6 +53,7 @@ class AdaptiveFEL(SlotineLiController):
         super().__init__(
             robot,
             dt=dt,
+            loop=loop,
             basis=basis,
             theta0=theta0,
             Lambda=Lambda,

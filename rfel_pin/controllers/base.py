@@ -30,6 +30,7 @@ import pinocchio as pin
 from .. import _validation as check
 from .._validation import FloatArray
 from ..exceptions import ControllerDiverged
+from ..loop import Loop
 from ..robot import Robot
 from .gains import Gain
 
@@ -100,6 +101,9 @@ class Controller(ABC):
     Args:
         robot: the controller's model of the arm (its nominal model).
         dt: control period [s] (> 0); the learning laws integrate over it.
+        loop: the delays of the loop the controller runs in (:class:`~rfel_pin.loop.Loop`);
+            the default gains are sized within its budget (docs/math.md §10).  Default: the
+            exact loop (no delay besides the zero-order hold).  Fixed at construction.
 
     Subclasses implement :meth:`update` (one period on checked inputs, returning its
     :class:`Signals`) and, when they learn, :meth:`reset`.
@@ -124,11 +128,14 @@ class Controller(ABC):
     #: The boundary layer's width (19), for the controllers that have one [N m rad/s].
     Phi: float = 0.0
 
-    def __init__(self, robot: Robot, *, dt: float) -> None:
+    def __init__(self, robot: Robot, *, dt: float, loop: Loop | None = None) -> None:
         if not isinstance(robot, Robot):
             raise check.InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
+        if loop is not None and not isinstance(loop, Loop):
+            raise check.InvalidInput(f"loop must be an rfel_pin.Loop or None; got {loop!r}")
         self.robot = robot
         self.dt = dt
+        self._loop = Loop.exact() if loop is None else loop
         self.model = robot.model
         self.data = robot.model.createData()  # own workspace, independent of robot.data
         self._zeros = np.zeros(robot.nv)  # the signal of a term a controller does not have
@@ -258,6 +265,11 @@ class Controller(ABC):
         return self.last.Phi_eff
 
     @property
+    def loop(self) -> Loop:
+        """The loop the default gains were sized for (:class:`~rfel_pin.loop.Loop`)."""
+        return self._loop
+
+    @property
     def signals(self) -> Signals:
         """The last period's :class:`Signals` (the same record as :attr:`last`)."""
         return self.last
@@ -333,7 +345,11 @@ class Controller(ABC):
 
     def gains(self) -> dict[str, Any]:
         """The controller's gains and options (for ``repr``, tables and result metadata)."""
-        return {"dt": self.dt}
+        return {"dt": self.dt, **self._loop_gain()}
+
+    def _loop_gain(self) -> dict[str, Any]:
+        """``{"loop": ...}`` unless the loop is the exact one (kept out of ``repr`` then)."""
+        return {} if self._loop.is_exact() else {"loop": self._loop}
 
     def __repr__(self) -> str:
         parts = ", ".join(f"{k}={_fmt(v)}" for k, v in self.gains().items())

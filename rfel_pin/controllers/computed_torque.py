@@ -8,9 +8,10 @@ import pinocchio as pin
 
 from .. import _validation as check
 from .._validation import FloatArray
+from ..loop import Loop, loop_bandwidths
 from ..robot import Robot
 from .base import Controller, PDTerm, Signals
-from .defaults import robot_scales, sampling_bandwidth
+from .defaults import robot_scales
 
 
 class ComputedTorque(PDTerm, Controller):
@@ -24,10 +25,12 @@ class ComputedTorque(PDTerm, Controller):
     Args:
         robot: the arm (nominal model).
         dt: control period [s].
+        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`; default the exact loop).
         K_p: acceleration stiffness [1/s^2]; default ``(kappa/2)^2``.
-        K_v: acceleration damping [1/s]; default ``kappa = min(60, 0.15 / dt)``
-            (:func:`~rfel_pin.controllers.defaults.sampling_bandwidth`: not lowered for a
-            coupled ``M``, as the torque-level gains of the other controllers are).
+        K_v: acceleration damping [1/s]; default ``kappa``, the loop budget's
+            (:func:`~rfel_pin.loop.loop_bandwidths`; ``min(60, 0.15 / dt)`` on the exact
+            loop): not lowered for a coupled ``M``, as the torque-level gains of the other
+            controllers are, since this feedback acts through the model's ``M``.
         model_robot: a different nominal model to use (e.g. with wrong parameters).
     """
 
@@ -38,14 +41,15 @@ class ComputedTorque(PDTerm, Controller):
         robot: Robot,
         *,
         dt: float,
+        loop: Loop | None = None,
         K_p: Any = None,
         K_v: Any = None,
         model_robot: Robot | None = None,
     ) -> None:
-        super().__init__(robot, dt=dt)
+        super().__init__(robot, dt=dt, loop=loop)
         robot_scales(robot, self.dt)  # refuses a singular M(q) with the fix
-        # the feedback acts through M(q): the sampling rate's bandwidth, not the coupled cut
-        kappa = sampling_bandwidth(self.dt)  # [1/s]
+        # the feedback acts through M(q): the budget's kappa, not the coupled cut
+        kappa = loop_bandwidths(self.loop, self.dt).kappa  # [1/s]
         self.K_p = (kappa / 2) ** 2 if K_p is None else K_p
         self.K_v = kappa if K_v is None else K_v
         if model_robot is not None and (
@@ -78,4 +82,4 @@ class ComputedTorque(PDTerm, Controller):
         return Signals(t, tau, tau - tau_nn, tau_nn, z, e, e_dot, z)
 
     def gains(self) -> dict[str, Any]:
-        return {"dt": self.dt, "K_p": self.K_p, "K_v": self.K_v}
+        return {**super().gains(), "K_p": self.K_p, "K_v": self.K_v}

@@ -1,36 +1,29 @@
-"""Default gains derived from the robot and the control period.
+"""Default gains derived from the robot, the control period and the loop's budget.
 
 Gains tuned for the two-link arm (joint inertias of a few kg m^2) destroy a Panda wrist
 (~1e-2 kg m^2): a velocity gain ``K_v`` is discretely unstable once ``K_v dt / M_ii > 2``.
-So every default here is a *bandwidth* times the joint's own inertia, with bandwidths capped
-by the sampling rate:
+So every default here is a *bandwidth* times the joint's own inertia, with the bandwidths
+from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10):
 
 * ``m_i`` = median of ``M_ii(q)`` over ``q_ref`` and seeded configurations — the per-joint
   inertia scale [kg m^2].  A light joint's is raised towards 1e-3 of the largest, but never
   past ``RAISE_BUDGET / (kappa dt)`` times its own (``RAISE_BUDGET = 0.5``, below);
-* ``kappa = min(60, 0.15 / dt)`` [1/s] — the filtered-error bandwidth, ``K_D = kappa diag(m)``,
-  so ``K_D dt / M_ii = kappa dt <= 0.15`` on a diagonal ``M``;
-* the sampled loop of ``s`` under ``K_D`` alone is ``s+ = (I - dt M^-1 K_D) s``, stable
-  (without oscillation) while ``dt lambda_max(M^-1 K_D) <= 1``.  On a strongly coupled ``M``
-  (a chain of continuous joints, whose ``M`` is far from diagonal) that number exceeds
-  ``kappa dt`` many times, so ``kappa`` is lowered until the median over the sampled
-  configurations of ``dt lambda_max(M^-1 K_D)`` is at most ``KD_BUDGET = 1``: half of the
-  loop's stability limit 2, the other half being left to the robust term
-  (:func:`robust_gain_cap`).  The factor is ``A kappa dt`` with the *coupling* ``A`` = the
-  median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``; real arms up to about 19,
-  continuous chains 53 to 420).  Beyond ``COUPLING_LIMIT = 30`` a diagonal gain fits only at a
-  ``kappa`` that starves the chain's heavy modes, and RobustFEL's default takes the inertia's
-  shape at its first step instead (:func:`start_damping`, docs/math.md §9.9);
-* ``lambda = min(40, 0.1 / dt)`` [1/s] — ``Lambda = lambda I``: the error filter's corner
-  at 2/3 of ``kappa``'s own sampling cap ``0.15 / dt``, so ``lambda <= 2 kappa / 3`` at any
-  period down to 400 Hz (``0.04 / dt`` before: at 500 Hz it halved ``lambda`` to 20 /s for no
-  sampling reason, ``lambda dt = 0.08`` there, and doubled the error, docs/math.md §10);
-* ``P = diag(m) / max(m)`` — the weight of the norm in which the robust term and its bound are
-  stated (see :class:`~rfel_pin.controllers.robust.RobustFEL`);
+* ``kappa`` = the budget's ``kappa`` [1/s] (``min(60, 0.15 / dt)`` on an exact loop),
+  ``K_D = kappa diag(m)``;
+* the fastest mode of ``s`` under ``K_D`` alone, ``lambda_max(M^-1 K_D)``, at most the budget's
+  ``damping`` bandwidth: on a coupled ``M`` (far from diagonal) that number exceeds ``kappa``
+  by the *coupling* ``A`` = the median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``),
+  so ``kappa`` is lowered until the median over the sampled configurations is ``damping``.
+  Where that would take ``kappa`` below half of the budget's, the diagonal fits only by
+  starving the heavy modes, and RobustFEL's default ``K_D`` takes the inertia's shape at its
+  first step instead (:func:`start_damping`: every mode then at the budget's ``kappa``);
+* ``Lambda = lambda I``, ``lambda`` the budget's (``min(40, 0.1 / dt)`` on an exact loop);
+* ``P = diag(m) / max(m)`` — the weight of the norm of the robust term
+  (:class:`~rfel_pin.controllers.parts.WeightedNorm`);
 * ``Gamma = g_theta I`` with ``g_theta = (kappa / 3)^2 / lambda_max(M^-1 G)`` where ``G`` is
   the Gram matrix ``sum Y Y^T`` of the basis at ``q_ref`` for gravity and unit accelerations:
   the adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s`` then
-  oscillates at about ``kappa / 3``, below the damping bandwidth, on any arm;
+  oscillates at about ``kappa / 3``, the budget's adaptation frequency, on any arm;
 * ``tau_scale = max_q ||g(q)||_inf`` over seeded configurations [N m] — the torque scale
   for the robust bound's adaptation rate ``gamma``.
 """
@@ -45,6 +38,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import UncontrollableModel
+from ..loop import Loop, loop_bandwidths
 from ..robot import Robot
 
 
@@ -58,11 +52,12 @@ class RobotScales:
         lam: ``Lambda`` scalar [1/s].
         tau_scale: gravity torque scale [N m].
         mass_samples: ``M(q)`` at the configurations the scales were taken from.
-        bandwidth: the sampling bandwidth ``min(60, 0.15 / dt)`` [1/s], ``kappa`` before a
-            coupled ``M`` lowered it (:func:`sampling_bandwidth`); ``nan``: not given.
+        bandwidth: the budget's ``kappa`` [1/s], before a coupled ``M`` lowered it;
+            ``nan``: not given.
         coupling: ``A``, the median over ``mass_samples`` of ``lambda_max(M^-1 diag m)``
-            (dimensionless, 1 on a diagonal ``M``): a diagonal ``K_D``'s sampled share is
-            ``A kappa dt``.
+            (dimensionless, 1 on a diagonal ``M``): a diagonal ``K_D``'s fastest mode is
+            ``A kappa``.
+        damping: the budget's damping limit [1/s] on ``lambda_max(M^-1 K_D)``.
     """
 
     m: FloatArray
@@ -72,11 +67,13 @@ class RobotScales:
     mass_samples: tuple[FloatArray, ...] = ()
     bandwidth: float = float("nan")
     coupling: float = 1.0
+    damping: float = float("inf")
 
     @property
     def coupled(self) -> bool:
-        """Whether ``M`` is too coupled for a diagonal ``K_D`` (``coupling > COUPLING_LIMIT``)."""
-        return self.coupling > COUPLING_LIMIT
+        """Whether ``M`` is too coupled for a diagonal ``K_D``: fitting the damping limit would
+        take ``kappa`` below half of the budget's (``A bandwidth > 2 damping``)."""
+        return self.coupling * self.bandwidth > 2.0 * self.damping
 
     @property
     def P(self) -> FloatArray:
@@ -89,16 +86,10 @@ class RobotScales:
         return np.diag(self.kappa * self.m)
 
 
-def sampling_bandwidth(dt: float) -> float:
-    """``min(60, 0.15 / dt)`` [1/s]: the bandwidth a loop sampled at ``dt`` holds, before
-    ``kappa`` is lowered for a coupled ``M`` (:func:`robot_scales`).  Gains that act through
-    the model's ``M`` (computed torque's ``K_v``, ``K_p``) take this one: their sampled share
-    is ``K_v dt`` whatever the coupling."""
-    return min(60.0, 0.15 / dt)
-
-
-def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> RobotScales:
-    """Scales of ``robot`` for control period ``dt``.
+def robot_scales(
+    robot: Robot, dt: float, q_ref: FloatArray | None = None, loop: Loop | None = None
+) -> RobotScales:
+    """Scales of ``robot`` for control period ``dt`` in ``loop`` (default the exact loop).
 
     ``m`` is the median of ``diag M(q)`` over ``q_ref`` (default: the neutral configuration)
     and eight seeded random configurations within the limits, so that a special pose (a Panda
@@ -113,37 +104,28 @@ def robot_scales(robot: Robot, dt: float, q_ref: FloatArray | None = None) -> Ro
     diags = np.array([np.diag(m) for m in masses])
     raw = np.median(diags, axis=0)
     raw = np.maximum(raw, 1e-12 * raw.max())  # M_ii > 0 once load_robot's audit passed
-    kappa = sampling_bandwidth(dt)
+    bw = loop_bandwidths(Loop.exact() if loop is None else loop, dt)
+    kappa = bw.kappa
     # a light joint raised towards 1e-3 of the heaviest, within its own sampled budget
     mdiag = np.minimum(np.maximum(raw, 1e-3 * raw.max()), raw * RAISE_BUDGET / (kappa * dt))
     # the coupled sampled-loop number dt lambda_max(M^-1 K_D) (module docstring)
     coupled = float(np.median([sampled_gain(m, kappa * mdiag, dt) for m in masses]))
     coupling = coupled / (kappa * dt)  # A: the factor over a diagonal M's kappa dt
-    if coupled > KD_BUDGET:
-        kappa *= KD_BUDGET / coupled
+    if coupled > bw.damping * dt:
+        kappa *= bw.damping * dt / coupled
     g = max(float(np.abs(robot.gravity(q)).max()) for q in qs)
     tau_scale = max(g, float(mdiag.max()))
     return RobotScales(
         m=mdiag,
         kappa=kappa,
-        lam=min(40.0, 0.1 / dt),
+        lam=bw.lam,
         tau_scale=tau_scale,
         mass_samples=masses,
-        bandwidth=sampling_bandwidth(dt),
+        bandwidth=bw.kappa,
         coupling=coupling,
+        damping=bw.damping,
     )
 
-
-#: Share of the sampled loop's stability limit (2) given to ``K_D``: the default keeps the
-#: median over sampled configurations of ``dt lambda_max(M^-1 K_D)`` at most this.
-KD_BUDGET = 1.0
-
-#: The coupling ``A`` (:attr:`RobotScales.coupling`) beyond which RobustFEL's default ``K_D``
-#: takes the inertia's shape (:func:`start_damping`).  Measured (docs/math.md §9.9): the
-#: registered arms up to 15.7 (xArm 7), the other URDFs of docs/urdf_corpus.md up to 18.6,
-#: continuous chains of 5 to 12 joints 53 to 420; at dt = 1 ms a diagonal fits without
-#: lowering ``kappa`` up to 16.7.
-COUPLING_LIMIT = 30.0
 
 #: A light joint's inertia scale is raised (towards 1e-3 of the heaviest) only while its own
 #: number ``kappa dt m_i / M_ii`` stays at most this: the learned model's ``M_hat Lambda edot``
@@ -158,22 +140,21 @@ def start_damping(
     """RobustFEL's default ``K_D`` fitted to the start pose, ``M_start = M(q0)`` [kg m^2]
     (nv, nv), at its first step (docs/math.md §9.9) [N m s/rad], (nv, nv).
 
-    * The diagonal default ``K_D = kappa diag(m)`` is kept, lowered by ``KD_BUDGET / share``
-      when its share ``dt lambda_max(M_start^-1 K_D)`` at ``q0`` exceeds ``KD_BUDGET`` (a
-      pose lighter than the median, Baxter's right arm at the circle: 2.15).
+    * The diagonal default ``K_D = kappa diag(m)`` is kept, lowered by ``damping dt / share``
+      when its share ``dt lambda_max(M_start^-1 K_D)`` at ``q0`` exceeds the damping limit's
+      ``damping dt`` (a pose lighter than the median).
     * Unless ``M`` is too coupled for a diagonal gain (:attr:`RobotScales.coupled`): its
-      light relative modes then take the budget, ``kappa`` is lowered, and the heavy
-      whole-chain modes get about 1 /s (the 12-joint chain: 0.87 to 1000 /s).  The default is
-      then ``bandwidth M_start``: at ``q0`` every mode of ``s`` decays at the sampling
-      bandwidth, a share ``bandwidth dt <= 0.15``.
+      light relative modes would take the damping limit and starve the heavy whole-chain
+      modes.  The default is then ``bandwidth M_start``: at ``q0`` every mode of ``s`` decays
+      at the budget's ``kappa``.
 
     Either way ``K_D`` is a constant SPD matrix from the first step on.  Returns ``K_D``
     itself when it is kept unchanged.
     """
     if scales.coupled:
         return scales.bandwidth * 0.5 * (M_start + M_start.T)
-    share = sampled_gain(M_start, K_D, dt)
-    return K_D * (KD_BUDGET / share) if share > KD_BUDGET else K_D
+    share, limit = sampled_gain(M_start, K_D, dt), scales.damping * dt
+    return K_D * (limit / share) if share > limit else K_D
 
 
 def sampled_gain(m: FloatArray, k: FloatArray, dt: float) -> float:

@@ -9,6 +9,7 @@ import numpy as np
 from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import InvalidInput
+from ..loop import Loop
 from ..robot import Robot
 from .base import PDTerm, Signals
 from .gains import Gain
@@ -25,7 +26,8 @@ class FEL(PDTerm, LearningController):
     ``q, v`` with the desired acceleration (``"measured"``).  No stability guarantee.
 
     Args:
-        robot, dt, basis, theta0: see :class:`~rfel_pin.controllers.learning.LearningController`.
+        robot, dt, loop, basis, theta0: see
+            :class:`~rfel_pin.controllers.learning.LearningController`.
         K_p: [N m/rad], default ``(kappa/2)^2 diag(m)``.
         K_v: [N m s/rad], default ``kappa diag(m)``.
         eta: learning rate (scalar or ``p x p``); default ``Gamma / max(K_v)`` with ``Gamma``
@@ -43,6 +45,7 @@ class FEL(PDTerm, LearningController):
         robot: Robot,
         *,
         dt: float,
+        loop: Loop | None = None,
         basis: str | Basis | None = None,
         theta0: str | Any = "nominal",
         K_p: Any = None,
@@ -50,7 +53,7 @@ class FEL(PDTerm, LearningController):
         eta: Any = None,
         phi_on: str = "desired",
     ) -> None:
-        super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
+        super().__init__(robot, dt=dt, loop=loop, basis=basis, theta0=theta0)
         sc = self.scales
         self.K_p = (sc.kappa / 2) ** 2 * sc.m if K_p is None else K_p
         self.K_v = sc.kappa * sc.m if K_v is None else K_v
@@ -89,7 +92,7 @@ class FEL(PDTerm, LearningController):
 
     def gains(self) -> dict[str, Any]:
         return {
-            "dt": self.dt,
+            **super().gains(),
             "K_p": self.K_p,
             "K_v": self.K_v,
             "eta": self.eta,

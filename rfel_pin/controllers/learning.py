@@ -11,6 +11,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis, make_basis
 from ..exceptions import InvalidInput
+from ..loop import Loop
 from ..robot import Robot
 from .base import Controller
 from .defaults import RobotScales, default_adaptation_gain, robot_scales
@@ -23,6 +24,8 @@ class LearningController(Controller):
     Args:
         robot: the arm.
         dt: control period [s].
+        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`; default the exact loop): the
+            default gains are sized within its budget.
         basis: a :class:`~rfel_pin.bases.Basis` or a name of
             :data:`~rfel_pin.bases.BASIS_NAMES` (default ``"pinocchio"``: the Pinocchio
             regressor with friction columns).
@@ -37,16 +40,17 @@ class LearningController(Controller):
         robot: Robot,
         *,
         dt: float,
+        loop: Loop | None = None,
         basis: str | Basis | None = None,
         theta0: str | Any = "nominal",
     ) -> None:
-        super().__init__(robot, dt=dt)
+        super().__init__(robot, dt=dt, loop=loop)
         self.basis = make_basis(robot, basis)
         if self.basis.n != robot.nv:
             raise InvalidInput(
                 f"basis has {self.basis.n} rows but robot {robot.name!r} has nv={robot.nv}"
             )
-        self.scales: RobotScales = robot_scales(robot, self.dt)
+        self.scales: RobotScales = robot_scales(robot, self.dt, loop=self.loop)
         self.theta0 = self._initial_theta(theta0)
         #: Where ``theta0`` came from: ``"nominal"``, ``"urdf"``, ``"zero"`` or ``"array"``.
         self.theta0_name = theta0 if isinstance(theta0, str) else "array"
@@ -112,13 +116,14 @@ class SlotineLiController(LearningController):
         robot: Robot,
         *,
         dt: float,
+        loop: Loop | None = None,
         basis: str | Basis | None = None,
         theta0: str | Any = "nominal",
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,
     ) -> None:
-        super().__init__(robot, dt=dt, basis=basis, theta0=theta0)
+        super().__init__(robot, dt=dt, loop=loop, basis=basis, theta0=theta0)
         sc = self.scales
         self.Lambda = sc.lam if Lambda is None else Lambda
         self.K_D = sc.kappa * sc.m if K_D is None else K_D
@@ -154,7 +159,7 @@ class SlotineLiController(LearningController):
 
     def gains(self) -> dict[str, Any]:
         return {
-            "dt": self.dt,
+            **super().gains(),
             "Lambda": self.Lambda,
             "K_D": self.K_D,
             "Gamma": self.Gamma,

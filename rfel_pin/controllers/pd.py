@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from .._validation import FloatArray
+from ..loop import Loop
 from ..robot import Robot
 from .base import Controller, PDTerm, Signals
 from .defaults import robot_scales
@@ -16,6 +17,8 @@ class PD(PDTerm, Controller):
     Args:
         robot: the arm.
         dt: control period [s].
+        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`); the default gains' bandwidth
+            is its budget's ``kappa``.
         K_p: stiffness [N m/rad]; scalar, per-joint vector or SPD matrix.  Default
             ``(kappa/2)^2 diag(m)`` (critically damped at bandwidth ``kappa/2``, see
             :mod:`~rfel_pin.controllers.defaults`).
@@ -24,9 +27,17 @@ class PD(PDTerm, Controller):
 
     name = "pd"
 
-    def __init__(self, robot: Robot, *, dt: float, K_p: Any = None, K_v: Any = None) -> None:
-        super().__init__(robot, dt=dt)
-        sc = robot_scales(robot, self.dt)
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        dt: float,
+        loop: Loop | None = None,
+        K_p: Any = None,
+        K_v: Any = None,
+    ) -> None:
+        super().__init__(robot, dt=dt, loop=loop)
+        sc = robot_scales(robot, self.dt, loop=self.loop)
         self.K_p = (sc.kappa / 2) ** 2 * sc.m if K_p is None else K_p
         self.K_v = sc.kappa * sc.m if K_v is None else K_v
         self._finish_init()
@@ -46,4 +57,4 @@ class PD(PDTerm, Controller):
         return Signals(t, tau, tau, z, z, e, e_dot, z)
 
     def gains(self) -> dict[str, Any]:
-        return {"dt": self.dt, "K_p": self.K_p, "K_v": self.K_v}
+        return {**super().gains(), "K_p": self.K_p, "K_v": self.K_v}

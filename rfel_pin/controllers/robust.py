@@ -13,6 +13,7 @@ from .. import _validation as check
 from .._validation import FloatArray
 from ..bases import Basis
 from ..exceptions import InvalidInput
+from ..loop import Loop
 from ..robot import Robot
 from .base import Signals
 from .gains import Gain
@@ -53,7 +54,8 @@ class RobustFEL(SlotineLiController):
       ``+ k M0(q_d) Lambda edot`` (``HybridDamping``);
     * the leaks ``-sigma a_hat`` in (21) (``BoundLeak``, the paper's (28)) and, inside the
       noise band, of the weights towards ``theta0`` (``WeightLeak``);
-    * (20), (21) frozen and relaxed while the actuators saturate (``SaturationFreeze``).
+    * (20), (21) frozen and relaxed while the actuators saturate (``SaturationFreeze``);
+    * a warning when the loop of ``s`` oscillates and grows (``LoopWatch``; the law unchanged).
 
     With them the errors are uniformly ultimately bounded (in a set that shrinks with ``dt``
     and the noise) instead of converging to zero.
@@ -61,6 +63,8 @@ class RobustFEL(SlotineLiController):
     Args:
         robot: the arm.
         dt: control period [s].
+        loop: the delays of the loop it runs in (:class:`~rfel_pin.loop.Loop`; default the
+            exact loop): the default gains and the layer cap are sized within its budget.
         parts: the deviations from Theorem 1 (a sequence of parts; ``()``: none); default
             :data:`~rfel_pin.controllers.parts.DEFAULT_PARTS`.  Each is copied.
         basis, theta0, Lambda, K_D, Gamma: see
@@ -87,6 +91,7 @@ class RobustFEL(SlotineLiController):
         robot: Robot,
         *,
         dt: float,
+        loop: Loop | None = None,
         parts: Iterable[Part] = DEFAULT_PARTS,
         basis: str | Basis | None = None,
         theta0: str | Any = "nominal",
@@ -99,8 +104,9 @@ class RobustFEL(SlotineLiController):
         a0: Any = (0.0, 0.0, 0.0),
     ) -> None:
         super().__init__(
-            robot, dt=dt, basis=basis, theta0=theta0, Lambda=Lambda, K_D=K_D, Gamma=Gamma
-        )
+            robot, dt=dt, loop=loop, basis=basis, theta0=theta0, Lambda=Lambda, K_D=K_D,
+            Gamma=Gamma,
+        )  # fmt: skip
         self.parts = _copy_parts(parts)
         #: The theorem's gains the user left to their defaults.
         self.defaulted = frozenset(
@@ -201,6 +207,8 @@ class RobustFEL(SlotineLiController):
             self.a_hat = self.a_hat + self.dt * a_dot
         # the boundary layer: Phi_dot = -alpha Phi, exactly over dt
         self.Phi = self.Phi * self._decay
+        for part in hooks["watch"]:
+            part.watch(self, s)
         extras = {"band": band, "share": share, "s_norm": s_norm}
         return Signals(
             t, tau, tau_pd, tau_nn, tau_r, e, e_dot, s, rho_hat, Phi_eff,

@@ -16,8 +16,9 @@ from .base import HOOKS, Part, Point, implements
 from .desired_regressor import DesiredRegressor
 from .fitted_damping import FittedDamping
 from .hybrid_damping import HybridDamping, damping_share
-from .layer_cap import LOOP_BUDGET, LayerCap, inverse_inertia
+from .layer_cap import LayerCap, inverse_inertia
 from .leaks import BoundLeak, WeightLeak
+from .loop_watch import LoopWatch
 from .noise_band import NoiseBand
 from .saturation import SaturationFreeze
 from .weighted_norm import WeightedNorm
@@ -33,6 +34,7 @@ DEFAULT_PARTS: tuple[Part, ...] = (
     WeightLeak(),
     BoundLeak(),
     SaturationFreeze(),
+    LoopWatch(),
 )
 
 
@@ -57,12 +59,12 @@ def without(parts: Iterable[Part], *kinds: type[Part]) -> tuple[Part, ...]:
 __all__ = [
     "DEFAULT_PARTS",
     "HOOKS",
-    "LOOP_BUDGET",
     "BoundLeak",
     "DesiredRegressor",
     "FittedDamping",
     "HybridDamping",
     "LayerCap",
+    "LoopWatch",
     "NoiseBand",
     "Part",
     "Point",

@@ -17,6 +17,7 @@ numbers are the paper's equations)::
     bound_rate(a_dot, a_hat)          (21)'s rate, changed
     weights(ctrl, theta, s_norm, band) the weights after (20)'s Euler step
     learns(saturated) -> bool         whether (20), (21) integrate this period
+    watch(ctrl, s)                    sees the period's s (a monitor: changes nothing)
     saturation(ctrl, saturated)       told after every period whether the torque was clipped
 
 A part implements the hooks it needs; the controller calls only those.  A part keeps its own
@@ -49,6 +50,7 @@ HOOKS = (
     "bound_rate",
     "weights",
     "learns",
+    "watch",
     "saturation",
 )
 
@@ -118,6 +120,9 @@ class Part:
     def learns(self, saturated: bool) -> bool:
         """Whether the learning laws integrate this period."""
         return True
+
+    def watch(self, ctrl: RobustFEL, s: FloatArray) -> None:
+        """Sees the period's filtered error ``s`` (a monitor: changes nothing)."""
 
     def saturation(self, ctrl: RobustFEL, saturated: bool) -> None:
         """The torque of the last period was (or was not) clipped by the actuators."""

@@ -9,46 +9,47 @@ import numpy as np
 
 from ... import _validation as check
 from ..._validation import FloatArray
+from ...loop import loop_bandwidths
 from ..defaults import sampled_gain
 from .base import Part
 
 if TYPE_CHECKING:
     from ..robust import RobustFEL
 
-#: The sampled loop of ``s`` under ``K_D`` and the layer's gain together: their shares
-#: ``dt lambda_max(M^-1 K)`` add up to at most this (of the stability limit 2).
-LOOP_BUDGET = 1.5
-
 
 class LayerCap(Part):
     """The layer (19) is evaluated in is at least ``rho_hat^2 cap`` wide, so the inner case's
-    gain ``rho_hat^2 / Phi_eff`` is at most ``1 / cap`` [N m s/rad]::
+    gain ``k = rho_hat^2 / Phi_eff`` keeps its bandwidth ``k lambda_max(P^1/2 M0^-1 P^1/2)``
+    within the loop's budget (:meth:`~rfel_pin.loop.LoopBandwidths.layer`, docs/math.md
+    §10)::
 
-        cap   = dt lambda_max(P^1/2 M0^-1 P^1/2) / c_eff     [1/(N m s)], M0 = M(q0)
-        c_eff = min(c, max(LOOP_BUDGET - dt lambda_max(M0^-1 K_D), c / 10))
+        cap = lambda_max(P^1/2 M0^-1 P^1/2) / layer(lambda_max(M0^-1 K_D))   [1/(N m s)]
+        layer(k_D) = min(layer_limit, max(budget - k_D, min(layer_limit, budget) / 10))
 
-    Once ``rho_hat^2 cap`` exceeds ``Phi`` and ``rho_hat ||s||_P`` stays inside the layer, the
-    robust term is the fixed linear gain ``tau_r = P s / cap``, whatever ``rho_hat`` is: its
-    share of the sampled loop ``s+ = (I - dt M^-1 (K_D + k P)) s`` is then ``c_eff``, and
-    ``K_D``'s and the layer's shares together stay within ``LOOP_BUDGET`` of the limit 2.
+    with ``M0 = M(q0)``: the layer gets what ``K_D`` leaves of the budget of the whole
+    feedback on ``s``, at most the loop's ``layer_limit``.  Once ``rho_hat^2 cap`` exceeds
+    ``Phi`` and ``rho_hat ||s||_P`` stays inside the layer, the robust term is the fixed linear
+    gain ``tau_r = P s / cap``, whatever ``rho_hat`` is.
 
     Why it is there: sampled at ``dt``, Theorem 1 as stated is unstable.  ``Phi`` decays as
     ``exp(-alpha t)`` while ``rho_hat`` grows, so the layer's gain ``rho_hat^2 / Phi`` grows
-    without bound; once its share of the sampled loop passes 2, ``s`` flips sign every
-    period and the estimates run away (``tests/test_theorem_parts.py`` shows it on the
+    without bound; once its bandwidth passes what the sampled loop holds, ``s`` flips sign
+    every period and the estimates run away (``tests/test_theorem_parts.py`` shows it on the
     three-link arm and the Panda).  This part is what makes the sampled theorem stable.
 
     Proof: the inner case of (26) becomes ``Vdot <= -ebar^T Q ebar + Phi_eff / 4 - Phi``
     with ``Phi_eff >= Phi``: the error is uniformly ultimately bounded, in the set where
     ``ebar^T Q ebar <= rho_hat^2 cap / 4``, instead of converging to zero; the set shrinks
-    with ``dt``.  Off: leave it out (then keep ``dt`` small and the run short).
+    with ``dt`` and the loop's delay.  Off: leave it out (then keep ``dt`` small and the run
+    short).
 
     Args:
-        gain: ``c``, the layer's largest share of the sampled loop (> 0); default 0.5.
+        share: the layer's largest share ``dt layer`` of the sampled loop, given instead of
+            the budget's (> 0); default ``None``: the loop's.
     """
 
-    def __init__(self, gain: float = 0.5) -> None:
-        self.gain = check.positive("LayerCap gain", gain)
+    def __init__(self, share: float | None = None) -> None:
+        self.share = None if share is None else check.positive("LayerCap share", share)
         self.M_start: FloatArray | None = None
         self.cap = math.nan
 
@@ -59,9 +60,10 @@ class LayerCap(Part):
     def derive(self, ctrl: RobustFEL) -> None:
         if self.M_start is None:  # not started yet
             return
-        share = sampled_gain(self.M_start, ctrl.K_D, ctrl.dt)  # K_D's share at q0
-        c_eff = min(self.gain, max(LOOP_BUDGET - share, 0.1 * self.gain))
-        self.cap = ctrl.dt * inverse_inertia(ctrl.P, self.M_start) / c_eff
+        dt = ctrl.dt
+        k_D = sampled_gain(self.M_start, ctrl.K_D, dt) / dt  # K_D's fastest mode at q0 [1/s]
+        layer = loop_bandwidths(ctrl.loop, dt).layer(k_D) if self.share is None else self.share / dt
+        self.cap = inverse_inertia(ctrl.P, self.M_start) / layer  # [1/(N m s)]
 
     def reset(self, ctrl: RobustFEL) -> None:
         self.M_start, self.cap = None, math.nan
@@ -70,7 +72,7 @@ class LayerCap(Part):
         return max(Phi, rho_hat * rho_hat * self.cap)
 
     def options(self) -> dict[str, Any]:
-        return {"gain": self.gain}
+        return {} if self.share is None else {"share": self.share}
 
 
 def inverse_inertia(P: FloatArray, M: FloatArray) -> float:

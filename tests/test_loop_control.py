@@ -1,0 +1,133 @@
+"""The loop a controller is declared to run in sizes its gains; a loop slower than declared is
+named.  The user's loop here (16-bit encoders, a backward-differenced velocity through a
+first-order low-pass, the torque applied some periods late, viscous friction in the plant) is
+written in this file with the public API only."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from rfel_pin import ComputedTorque, Loop, Plant, Robot, RobustFEL
+from rfel_pin.exceptions import InvalidInput, LoopWarning, RfelError
+from rfel_pin.trajectories import CircleTrajectory
+
+DT = 1e-3
+
+
+def _filter_lag(cutoff: float) -> float:
+    """Low-frequency lag [s] of a backward difference (dt/2) through a first-order low-pass."""
+    return DT / 2 + 1.0 / (2.0 * math.pi * cutoff)
+
+
+def _user_loop(robot: Robot, ctrl: object, delay: int, cutoff: float, duration: float) -> dict:
+    """Joint RMS over the last second [rad], mean torque change per step [N m], divergence."""
+    plant = Plant(robot, friction_v=0.5)
+    traj = CircleTrajectory(robot)
+    q, v = np.array(traj.sample(0.0)[0], dtype=float), np.zeros(robot.nv)
+    step = 2.0 * math.pi / 2**16  # a 16-bit encoder [rad]
+    beta = 1.0 - math.exp(-2.0 * math.pi * cutoff * DT)
+    line: deque[np.ndarray] = deque()
+    q_prev, v_hat, prev = None, np.zeros(robot.nv), None
+    sq, n_sq, tv, n = 0.0, 0, 0.0, int(round(duration / DT))
+    for k in range(n):
+        t = k * DT
+        q_d, v_d, a_d = traj.sample(t)
+        if t >= duration - 1.0:
+            sq, n_sq = sq + float((q_d - q) @ (q_d - q)), n_sq + 1
+        q_m = np.round(q / step) * step
+        v_hat = v_hat + beta * ((v_hat if q_prev is None else (q_m - q_prev) / DT) - v_hat)
+        q_prev = q_m
+        try:
+            tau = ctrl.step(t, q_m, v_hat, q_d, v_d, a_d)  # type: ignore[attr-defined]
+        except RfelError:
+            return {"diverged": True}
+        tv += 0.0 if prev is None else float(np.abs(tau - prev).sum())
+        prev = tau
+        line.append(tau)
+        applied, clipped = plant.saturate(line.popleft() if len(line) > delay else 0 * tau)
+        ctrl.report_saturation(clipped)  # type: ignore[attr-defined]
+        q, v = plant.advance(q, v, applied, t, DT, 1)
+        if not np.isfinite(v).all() or np.abs(v).max() > 1e3:
+            return {"diverged": True}
+    return {"diverged": False, "rms": math.sqrt(sq / n_sq), "tv": tv / (n - 1)}
+
+
+@pytest.mark.slow
+def test_a_declared_delay_holds_where_the_exact_loop_chatters_and_is_named(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """The Panda with its torque four periods late and a 100 Hz velocity filter: RobustFEL
+    sized for the exact loop chatters (its torque moves over ten times as much per step) and
+    warns, naming the delay and ``loop=``; declared, it warns not, tracks at or below computed
+    torque's error / 3 (computed torque on the same loop) and moves its torque less."""
+    robot = cached_robot("panda")
+    loop = Loop(torque_delay=4 * DT, velocity_lag=_filter_lag(100.0))
+    with pytest.warns(LoopWarning, match=r"torque delay.*loop=") as caught:
+        exact = _user_loop(robot, RobustFEL(robot, dt=DT), 4, 100.0, 2.0)
+    assert caught
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LoopWarning)
+        declared = _user_loop(robot, RobustFEL(robot, dt=DT, loop=loop), 4, 100.0, 2.0)
+    ct = _user_loop(robot, ComputedTorque(robot, dt=DT, loop=loop), 4, 100.0, 2.0)
+    assert not exact["diverged"] and not declared["diverged"] and not ct["diverged"]
+    assert declared["rms"] <= ct["rms"] / 3, (declared, ct)
+    assert exact["tv"] > 5 * declared["tv"], (exact, declared)
+
+
+def test_the_loop_sets_the_bandwidths(cached_robot: Callable[[str], Robot]) -> None:
+    """Computed torque's K_v is the budget's kappa: min(60, 0.15/dt) and the damping limit
+    (2/dt) sin((pi/2 - pi/3) / (2 delta + 1)) of the delayed loop, written here; RobustFEL on a
+    loop too slow for the Panda's diagonal K_D takes the inertia's shape at the first step."""
+    robot = cached_robot("panda")
+    loop = Loop(torque_delay=4 * DT, velocity_lag=_filter_lag(20.0))
+    delta = loop.delay / DT
+    damping = 2.0 / DT * math.sin((math.pi / 2 - math.pi / 3) / (2 * delta + 1))
+    kappa = min(60.0, 0.15 / DT, damping)
+    assert kappa < 60.0  # the delay lowers it
+    assert ComputedTorque(robot, dt=DT, loop=loop).K_v[0, 0] == pytest.approx(kappa, rel=1e-12)
+    assert ComputedTorque(robot, dt=DT).K_v[0, 0] == pytest.approx(60.0)
+    ctrl = RobustFEL(robot, dt=DT, loop=loop)
+    q0 = CircleTrajectory(robot).q_start
+    ctrl.step(0.0, q0, np.zeros(robot.nv), q0, np.zeros(robot.nv), np.zeros(robot.nv))
+    m0 = robot.mass_matrix(q0)
+    np.testing.assert_allclose(ctrl.K_D, kappa * m0, rtol=1e-10, atol=1e-12)
+    assert "loop=Loop(" in repr(ctrl)
+
+
+def test_a_bad_loop_is_refused(cached_robot: Callable[[str], Robot]) -> None:
+    robot = cached_robot("twolink")
+    with pytest.raises(InvalidInput, match="Loop"):
+        RobustFEL(robot, dt=DT, loop=0.002)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="torque_delay"):
+        Loop(torque_delay=-1e-3)
+
+
+def test_the_layer_cap_takes_what_k_d_leaves_of_the_loops_budget(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """LayerCap's cap, written here: ``lambda_max(M0^-1 P) / layer`` with ``layer = min(1 / (2
+    (delay + dt)), max(B - k_D, min(1 / (2 (delay + dt)), B) / 10))``, ``B = (2 / dt) sin((pi/2
+    - pi/4) / (2 delta + 1))`` and ``k_D = lambda_max(M0^-1 K_D)``, on a delayed loop and on
+    the exact one."""
+    from rfel_pin.controllers.parts import LayerCap
+
+    robot = cached_robot("twolink")
+    q0 = CircleTrajectory.paper(robot).q_start
+    zero = np.zeros(robot.nv)
+    m0 = robot.mass_matrix(q0)
+    for loop in (Loop(), Loop(torque_delay=3 * DT, velocity_lag=_filter_lag(50.0))):
+        ctrl = RobustFEL(robot, dt=DT, loop=loop, parts=(LayerCap(),))
+        ctrl.step(0.0, q0, zero, q0, zero, zero)
+        delta = loop.delay / DT
+        budget = 2.0 / DT * math.sin((math.pi / 2 - math.pi / 4) / (2 * delta + 1))
+        limit = 0.5 / (loop.delay + DT)
+        k_d = float(np.linalg.eigvals(np.linalg.solve(m0, ctrl.K_D)).real.max())
+        layer = min(limit, max(budget - k_d, 0.1 * min(limit, budget)))
+        expected = float(np.linalg.eigvals(np.linalg.solve(m0, ctrl.P)).real.max()) / layer
+        assert ctrl.parts[0].cap == pytest.approx(expected, rel=1e-9), loop
