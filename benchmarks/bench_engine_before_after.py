@@ -14,8 +14,12 @@ each run ``--duration`` simulated seconds at ``dt = 1 ms``, default substeps.  R
 step [us], by the wall clock and by the process's CPU time (less sensitive to other
 processes on the machine): the median over all runs, the spread (min-max and the
 interquartile range), and the ratio of medians (after / before); then the CPU time per step
-of the controller's ``_compute``, the plant's ``advance`` and the rest of the loop (median of
-one timed run per block).
+of the controller's period, the plant's ``advance`` and the rest of the loop (median of one
+timed run per block).  The controller's period is the method ``simulate`` calls on that side,
+which the worker finds in the ``rfel_pin`` it imported (:func:`controller_api`): the unchecked
+``Controller._compute`` on trees before the parts API (the compiled twins' trees among them),
+the public ``Controller.compute`` (input checks, the law's ``update``, the ``Signals`` record)
+on trees that have it.
 
 Last, the public ``RobustFEL.step`` alone (input checks included), CPU time per call at a
 fixed point of the circle, median and spread over the same number of runs per side.
@@ -40,7 +44,8 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parent.parent
-DEFAULT_OLD = "4a8855e"
+#: The last tree before the parts API (``Controller._compute``, the compiled twins, numba).
+DEFAULT_OLD = "223d820"
 ARMS = ("twolink", "panda")
 
 
@@ -51,7 +56,10 @@ def worker(arms: Sequence[str], runs: int, duration: float) -> dict[str, Any]:
     from rfel_pin.simulation import paper_scenario, robustness_scenario, simulate
     from rfel_pin.trajectories import CircleTrajectory
 
-    out: dict[str, Any] = {"rfel_pin": str(Path(rfel_pin.__file__).parent)}
+    out: dict[str, Any] = {
+        "rfel_pin": str(Path(rfel_pin.__file__).parent),
+        "api": controller_api(RobustFEL),
+    }
     for name in arms:
         robot = rfel_pin.load_robot(name)
         if name == "twolink":
@@ -91,15 +99,29 @@ def step_times(robot: Any, circle: Any, ctrl: Any, runs: int, calls: int = 1000)
     return times
 
 
+def controller_api(cls: type) -> str:
+    """The name of the controller's method that ``simulate`` calls each period in the imported
+    ``rfel_pin``: ``"compute"`` on a tree whose controllers implement ``update`` (the parts API:
+    ``compute`` checks the inputs, calls ``update`` and returns a ``Signals`` record),
+    ``"_compute"`` on an older tree (its unchecked step, returning the torque)."""
+    if hasattr(cls, "update") and not hasattr(cls, "_compute"):
+        return "compute"
+    if hasattr(cls, "_compute"):
+        return "_compute"
+    raise RuntimeError(f"{cls.__name__} has neither update/compute nor _compute")
+
+
 def split(robot: Any, scenario: Any, circle: Any, duration: float, simulate: Any, ctrl: Any) -> Any:
-    """CPU time per step [us] of ``controller._compute``, ``plant.advance`` and the rest, in
-    one more run with timers around the first two (instance attributes that shadow them)."""
+    """CPU time per step [us] of the controller's period (:func:`controller_api`), the plant's
+    ``advance`` and the rest, in one more run with timers around the first two (instance
+    attributes that shadow them)."""
     clock = time.process_time
     controller, plant = ctrl(robot, dt=1e-3), scenario.plant(robot, 0)
     spent = {"controller": 0.0, "plant": 0.0}
     # simulate calls an engine's unchecked _advance when it has one (today's tree)
     method = "_advance" if hasattr(plant, "_advance") else "advance"
-    compute, advance = controller._compute, getattr(plant, method)
+    api = controller_api(ctrl)
+    compute, advance = getattr(controller, api), getattr(plant, method)
 
     def timed_compute(*args: Any) -> Any:
         t0 = clock()
@@ -113,7 +135,7 @@ def split(robot: Any, scenario: Any, circle: Any, duration: float, simulate: Any
         spent["plant"] += clock() - t0
         return state
 
-    controller._compute = timed_compute
+    setattr(controller, api, timed_compute)
     setattr(plant, method, timed_advance)
     t0 = clock()
     simulate(robot, controller, circle, duration, plant=plant)
@@ -155,6 +177,7 @@ def bench(old: str, *, blocks: int, runs: int, duration: float) -> dict[str, Any
     steps: dict[str, dict[str, list[float]]] = {a: {"old": [], "new": []} for a in ARMS}
     substeps: dict[str, dict[str, int]] = {a: {} for a in ARMS}
     splits: dict[str, dict[str, list[Any]]] = {a: {"old": [], "new": []} for a in ARMS}
+    apis: dict[str, str] = {}  # side -> the controller method simulate calls there
     with tempfile.TemporaryDirectory() as tmp:
         old_tree = Path(tmp) / "old"
         subprocess.run(
@@ -167,6 +190,7 @@ def bench(old: str, *, blocks: int, runs: int, duration: float) -> dict[str, Any
             for _ in range(blocks):
                 for side, tree in (("old", old_tree), ("new", REPO)):
                     data = run_side(tree, ARMS, runs, duration)
+                    apis[side] = data["api"]
                     for arm in ARMS:
                         for clock in ("wall", "cpu"):
                             times[f"{arm} {clock}"][side] += data[arm][clock]
@@ -177,7 +201,7 @@ def bench(old: str, *, blocks: int, runs: int, duration: float) -> dict[str, Any
             subprocess.run(
                 ["git", "worktree", "remove", "--force", str(old_tree)], cwd=REPO, check=False
             )
-    return {"times": times, "substeps": substeps, "splits": splits, "steps": steps}
+    return {"times": times, "substeps": substeps, "splits": splits, "steps": steps, "apis": apis}
 
 
 def report(data: dict[str, Any], old: str, duration: float) -> str:
@@ -198,8 +222,12 @@ def report(data: dict[str, Any], old: str, duration: float) -> str:
                 f"{s['min']:.1f}-{s['max']:.1f} | {s['q1']:.1f}-{s['q3']:.1f} | "
                 + (f"{ratio:.2f}x |" if side == "new" else "|")
             )
-    lines += ["", "| arm | side | controller [us/step] | plant | rest (loop, devices, recording) |"]
-    lines.append("|---|---|---|---|---|")
+    lines += [
+        "",
+        "| arm | side | controller [us/step] (the method simulate calls) | plant | "
+        "rest (loop, devices, recording) |",
+        "|---|---|---|---|---|",
+    ]
     for arm in ARMS:
         for side in ("old", "new"):
             runs = data["splits"][arm][side]
@@ -207,7 +235,8 @@ def report(data: dict[str, Any], old: str, duration: float) -> str:
                 k: statistics.median(r[k] for r in runs) for k in ("controller", "plant", "rest")
             }
             lines.append(
-                f"| {arm} | {side} | {med['controller']:.1f} | {med['plant']:.1f} | "
+                f"| {arm} | {side} | {med['controller']:.1f} (`{data['apis'][side]}`) | "
+                f"{med['plant']:.1f} | "
                 f"{med['rest']:.1f} |"
             )
     lines += [

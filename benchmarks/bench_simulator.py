@@ -14,8 +14,8 @@ Two studies, RobustFEL and the other controllers with their default gains, ``dt 
   ``robustness_scenario()``, for ``--dof-duration`` seconds.
 
 The **floor** of a step is what no simulator can skip: the ``4 x substeps`` forward-dynamics
-calls (``pin.aba``) of the RK4 plant plus the controller's unchecked step (``_compute``), each
-timed alone at the run's start state.  The step split (controller / plant / the rest:
+calls (``pin.aba``) of the RK4 plant plus the controller's period (``Controller.compute``, what
+``simulate`` calls), each timed alone at the run's start state.  The step split (controller / plant / the rest:
 trajectory, saturation, recording, divergence check, forward kinematics) comes from a second
 run with timers around the controller and the plant.
 
@@ -105,7 +105,7 @@ def _split(
     spent = {"controller": 0.0, "plant": 0.0}
     # simulate calls an engine's unchecked _advance when it has one (today's tree)
     method = "_advance" if hasattr(plant, "_advance") else "advance"
-    compute, advance = ctrl._compute, getattr(plant, method)
+    compute, advance = ctrl.compute, getattr(plant, method)
 
     def timed_compute(*args: Any) -> Any:
         t0 = clock()
@@ -119,7 +119,7 @@ def _split(
         spent["plant"] += clock() - t0
         return out
 
-    ctrl._compute = timed_compute  # type: ignore[method-assign,assignment]
+    ctrl.compute = timed_compute  # type: ignore[method-assign]
     setattr(plant, method, timed_advance)
     t0 = clock()
     res = simulate(robot, ctrl, trajectory, duration, plant=plant, on_divergence="stop")
@@ -135,7 +135,7 @@ def _split(
 def _floor(
     robot: Robot, controller: str, trajectory: Any, scenario: Scenario
 ) -> tuple[float, float]:
-    """Best times [us] of the controller's ``_compute`` and of one ``pin.aba`` of the plant."""
+    """Best times [us] of the controller's ``compute`` and of one ``pin.aba`` of the plant."""
     plant = cast(Plant, scenario.plant(robot, 0))
     ctrl = make_controller(controller, robot, dt=scenario.dt)
     q_d, v_d, a_d = trajectory.sample(0.5)
@@ -144,7 +144,7 @@ def _floor(
     model, data = plant.model, plant.data
     t = common.measure(
         {
-            "compute": lambda: ctrl._compute(0.5, q, v, q_d, v_d, a_d),
+            "compute": lambda: ctrl.compute(0.5, q, v, q_d, v_d, a_d),
             "aba": lambda: pin.aba(model, data, q, v, tau),
         },
         number=200,

@@ -5,7 +5,11 @@ the Pinocchio regressor with friction columns), at one seeded state, in microsec
 
 * ``step`` — ``Controller.step(t, q, v, q_d, v_d, a_d)``, the public method: input checks,
   the torque's finiteness check and the copy of the result included;
-* ``_compute`` — the unchecked step :func:`~rfel_pin.simulation.simulate` calls;
+* ``compute`` — ``Controller.compute``, what :func:`~rfel_pin.simulation.simulate` calls:
+  the same checks, returning the period's immutable ``Signals`` (no copy of the torque);
+* ``update`` — the controller's law on checked inputs (``Controller.update``, which
+  ``compute`` calls), without the input checks, the finiteness check and the freezing of the
+  record's arrays;
 * ``floor`` — the bare Pinocchio calls of that controller on the same arrays: two
   ``computeJointTorqueRegressor`` for RobustFEL and AdaptiveFEL (the Slotine–Li regressor,
   docs/math.md §8), one for FEL, two ``rnea`` for ComputedTorque, none for PD.
@@ -44,12 +48,13 @@ def _step_calls(ctrl: Controller, st: dict[str, Any]) -> dict[str, Callable[[], 
     q, v, q_d, v_d, a_d = st["q"], st["v"], st["q_d"], st["v_d"], st["a_d"]
     return {
         "step": lambda: ctrl.step(0.0, q, v, q_d, v_d, a_d),
-        "_compute": lambda: ctrl._compute(0.0, q, v, q_d, v_d, a_d),
+        "compute": lambda: ctrl.compute(0.0, q, v, q_d, v_d, a_d),
+        "update": lambda: ctrl.update(0.0, q, v, q_d, v_d, a_d),
     }
 
 
 def bench_model(key: str, *, number: int, rounds: int) -> list[dict[str, Any]]:
-    """Time every controller's step, _compute and floor on model ``key``."""
+    """Time every controller's step, compute, update and floor on model ``key``."""
     robot = common.model(key)
     st = common.random_state(robot)
     q, v, a_d = st["q"], st["v"], st["a_d"]
@@ -69,7 +74,7 @@ def bench_model(key: str, *, number: int, rounds: int) -> list[dict[str, Any]]:
         saved = None if theta is None else theta.copy()
         t = common.measure(calls, number=number, rounds=rounds)
         if saved is not None:
-            ctrl.theta_hat[:] = saved  # the timing loop learned; keep the state sane
+            ctrl.theta_hat = saved  # the timing loop learned; keep the state sane
         floor = t["bare"]["best"] * count if count else 0.0
         floor_median = t["bare"]["median"] * count if count else 0.0
         rows.append(
@@ -79,7 +84,8 @@ def bench_model(key: str, *, number: int, rounds: int) -> list[dict[str, Any]]:
                 "controller": name,
                 "step_us": t["step"]["best"],
                 "step_median_us": t["step"]["median"],
-                "compute_us": t["_compute"]["best"],
+                "compute_us": t["compute"]["best"],
+                "update_us": t["update"]["best"],
                 "floor_us": floor,
                 "floor_median_us": floor_median,
                 "floor_calls": f"{count} x {fn}" if count else "none",
@@ -96,7 +102,8 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
         "nv",
         "controller",
         "`step` [us]",
-        "`_compute` [us]",
+        "`compute` [us]",
+        "`update` [us]",
         "bare Pinocchio floor",
         "floor [us]",
         "step / floor",
@@ -108,6 +115,7 @@ def markdown(rows: Sequence[dict[str, Any]]) -> str:
             r["controller"],
             common.us(r["step_us"]),
             common.us(r["compute_us"]),
+            common.us(r["update_us"]),
             r["floor_calls"],
             common.us(r["floor_us"]) if r["floor_us"] else "-",
             f"{r['ratio']:.2f}x" if r["floor_us"] else "-",

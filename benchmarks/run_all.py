@@ -250,7 +250,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     sections.append(
         "## 2. One controller step against the bare Pinocchio calls it needs\n\n"
         "`step` is the public `Controller.step` (input checks, torque finiteness check and "
-        "copy included); `_compute` is the unchecked step the simulator calls. Default gains, "
+        "copy included); `compute` is what the simulator calls (the same checks, the period's "
+        "`Signals` record returned), `update` the law on checked inputs. Default gains, "
         f"default basis (Pinocchio regressor with friction columns). Each run: {rounds} "
         f"interleaved rounds of {number} calls. Entries: the median over the {RUNS} runs (the "
         "target uses each run's median step over its median floor).\n\n"
@@ -276,7 +277,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "RTF = simulated seconds per wall-clock second of the whole `simulate()` call at "
         f"1 kHz (recording every sample); each run is one `simulate()` of {headline_s:g} s "
         f"({dof_s:g} s in the DOF study), the cases interleaved. Entries: the median over the "
-        f"{RUNS} runs. The floor of a step is the controller's `_compute` plus the "
+        f"{RUNS} runs. The floor of a step is the controller's `compute` plus the "
         "`4 x substeps` `pin.aba` calls of the RK4 plant, each timed alone; the split "
         "(controller / plant / rest) comes from one more run with timers around the "
         "controller and the plant.\n\n"
