@@ -1,8 +1,10 @@
 """How long a new controller takes before and during its first steps, cold and warm.
 
-Each run is a fresh Python process (so nothing compiled by an earlier run is reused): its
-``NUMBA_CACHE_DIR`` and ``PYTHONPYCACHEPREFIX`` are new empty folders, so neither a compile
-cache nor a ``__pycache__`` of an earlier process is found.  In it, for one arm:
+Each run is a fresh Python process (so nothing an earlier run loaded or byte-compiled is
+reused): its ``PYTHONPYCACHEPREFIX`` is a new empty folder, so no ``__pycache__`` of an
+earlier process is found.  (The library has no run-time compilation; on a tree from before
+the parts API, with numba kernels, point ``NUMBA_CACHE_DIR`` at an empty folder as well: the
+child is given one.)  In it, for one arm:
 
 * ``import rfel_pin``, ``load_robot(arm)`` and ``CircleTrajectory(robot)``, each timed;
 * cold: ``RobustFEL(load_robot(arm), dt=1e-3)`` (``construct``), its first ``step``
@@ -103,7 +105,8 @@ def child(arm: str, steps: int) -> dict[str, Any]:
 
 
 def run_fresh(arm: str, steps: int) -> dict[str, Any]:
-    """:func:`child` in a new interpreter with empty compile and bytecode caches."""
+    """:func:`child` in a new interpreter with an empty bytecode cache (and an empty numba
+    cache, which only a tree from before the parts API reads)."""
     with tempfile.TemporaryDirectory(prefix="first-step-") as tmp:
         env = {
             **os.environ,
@@ -161,8 +164,8 @@ def report(results: dict[str, list[dict[str, Any]]], steps: int, info: dict[str,
             "",
             f"Machine: {machine}. rfel_pin from: {', '.join(sorted(source))}.",
             "",
-            f"Each run is a fresh process with empty `NUMBA_CACHE_DIR` and `PYTHONPYCACHEPREFIX` "
-            f"folders ({', '.join(str(n) for n in sorted(n_runs))} runs per arm, one after the "
+            f"Each run is a fresh process with an empty `PYTHONPYCACHEPREFIX` folder "
+            f"({', '.join(str(n) for n in sorted(n_runs))} runs per arm, one after the "
             f"other). Cold: `RobustFEL(robot, dt=1e-3)`, "
             f"its first `step`, and percentiles over its first {steps} steps (the first "
             f"included); warm: a second `RobustFEL` in the same process. Steps follow the default "

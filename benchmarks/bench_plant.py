@@ -79,7 +79,7 @@ def time_case(robot: Any, scenario: Any, rounds: int, calls: int) -> dict[str, A
         "saturate": lambda: plant.saturate(beyond),
     }
     times: dict[str, list[float]] = {name: [] for name in TIMED}
-    for fn in calls_of.values():  # warm up (a compiled kernel compiles or loads here)
+    for fn in calls_of.values():  # warm up (on an older tree's numba kernels: compile or load)
         for _ in range(50):
             fn()
     for _ in range(rounds):
@@ -115,7 +115,9 @@ def export(commit: str, folder: Path) -> Path:
 
 def bench(old: str, *, blocks: int, rounds: int, calls: int) -> dict[str, Any]:
     """Interleaved blocks, old then new: every round's time per case and timed call."""
-    times = {f"{c} {n}": {"old": [], "new": []} for c in CASES for n in TIMED}
+    times: dict[str, dict[str, list[float]]] = {
+        f"{c} {n}": {"old": [], "new": []} for c in CASES for n in TIMED
+    }
     substeps: dict[str, dict[str, int]] = {c: {} for c in CASES}
     with tempfile.TemporaryDirectory() as tmp:
         old_tree = export(old, Path(tmp) / "old")

@@ -14,10 +14,10 @@ Two studies, RobustFEL and the other controllers with their default gains, ``dt 
   ``robustness_scenario()``, for ``--dof-duration`` seconds.
 
 The **floor** of a step is what no simulator can skip: the ``4 x substeps`` forward-dynamics
-calls (``pin.aba``) of the RK4 plant plus the controller's period (``Controller.compute``, what
-``simulate`` calls), each timed alone at the run's start state.  The step split (controller / plant / the rest:
-trajectory, saturation, recording, divergence check, forward kinematics) comes from a second
-run with timers around the controller and the plant.
+calls (``pin.aba``) of the RK4 plant plus the controller's period (``Controller.compute``,
+what ``simulate`` calls), each timed alone at the run's start state.  The step split
+(controller / plant / the rest: trajectory, saturation, recording, divergence check, forward
+kinematics) comes from a second run with timers around the controller and the plant.
 
 Usage::
 
@@ -119,7 +119,7 @@ def _split(
         spent["plant"] += clock() - t0
         return out
 
-    ctrl.compute = timed_compute  # type: ignore[method-assign]
+    ctrl.compute = timed_compute  # type: ignore[method-assign,assignment]
     setattr(plant, method, timed_advance)
     t0 = clock()
     res = simulate(robot, ctrl, trajectory, duration, plant=plant, on_divergence="stop")

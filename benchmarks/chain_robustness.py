@@ -40,6 +40,12 @@ import urdf_models as um  # noqa: E402  (the chain's URDF, written by the tests'
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, RobustFEL, load_robot, simulate  # noqa: E402
 from rfel_pin.controllers.defaults import KD_BUDGET, robot_scales, sampled_gain  # noqa: E402
+from rfel_pin.controllers.parts import (  # noqa: E402
+    DEFAULT_PARTS,
+    DesiredRegressor,
+    HybridDamping,
+    without,
+)
 from rfel_pin.simulation.scenario import robustness_scenario  # noqa: E402
 
 DT = 1e-3
@@ -210,7 +216,9 @@ def part_rfel(robot: Any) -> None:
         "full",
     )
     run(robot, "RFEL Gamma x25", diagonal_rfel(robot, Gamma=base.Gamma * 25), "full")
-    run(robot, "RFEL regressor=measured", diagonal_rfel(robot, regressor="measured"), "full")
+    # Y at the measured state, the paper's (results/chain_robustness.md: "RFEL regressor=measured")
+    measured = without(DEFAULT_PARTS, DesiredRegressor, HybridDamping)
+    run(robot, "RFEL Y measured", diagonal_rfel(robot, parts=measured), "full")
 
 
 def part_shaped(robot: Any) -> None:

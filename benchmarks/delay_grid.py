@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, list_robots, load_robot
+from rfel_pin.controllers.parts import DEFAULT_PARTS, LayerCap, replace
 from rfel_pin.exceptions import RfelError
 
 FRICTION_V = 0.5  # [N m s/rad], every joint
@@ -95,8 +96,8 @@ def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: flo
     * computed torque: ``K_v = bw.kappa``, ``K_p = (bw.kappa/2)^2`` (its modes are ``K_v``);
     * ``Lambda = bw.lam``, ``Gamma`` at the lowered ``kappa``
       (:func:`default_adaptation_gain`);
-    * the layer: ``boundary_gain = dt bw.layer(kd)`` with ``kd = lambda_max(M(q0)^-1 K_D)``,
-      which today's cap uses as its share while ``kd dt + boundary_gain <= 1.5``.
+    * the layer: ``LayerCap(gain=c)``, ``c = dt bw.layer(kd)`` with ``kd = lambda_max(M(q0)^-1
+      K_D)``, which today's cap uses as its share while ``kd dt + c <= LOOP_BUDGET = 1.5``.
     """
     from rfel_pin.controllers.defaults import (
         default_adaptation_gain,
@@ -133,7 +134,8 @@ def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: flo
     probe = RobustFEL(robot, dt=dt)
     Gamma = default_adaptation_gain(robot, probe.basis, sc, kappa=kappa)
     c = bw.layer(share / dt) * dt
-    return RobustFEL(robot, dt=dt, K_D=K_D, Lambda=bw.lam, Gamma=Gamma, boundary_gain=c)
+    parts = replace(DEFAULT_PARTS, LayerCap(gain=c))
+    return RobustFEL(robot, dt=dt, K_D=K_D, Lambda=bw.lam, Gamma=Gamma, parts=parts)
 
 
 #: ``"auto"``: RobustFEL's ``K_D`` takes the inertia's shape ``kappa M(q0)`` where the
@@ -259,9 +261,8 @@ def paper_check() -> str:
         "| gains | RMS last period [mm] | tau_r change per step [N m] |",
         "|---|---|---|",
     ]
-    derived = RobustFEL(
-        robot, dt=dt, K_D=base.K_D, Lambda=bw.lam, Gamma=base.Gamma, boundary_gain=c
-    )
+    parts = replace(DEFAULT_PARTS, LayerCap(gain=c))
+    derived = RobustFEL(robot, dt=dt, K_D=base.K_D, Lambda=bw.lam, Gamma=base.Gamma, parts=parts)
     for label, ctrl in (("defaults", RobustFEL(robot, dt=dt)), ("budget, explicit", derived)):
         m = simulate(robot, ctrl, traj, scenario=paper_scenario()).metrics()
         lines.append(f"| {label} | {1e3 * m['rms_cart_last']:.4f} | {m['tau_r_tv_per_step']:.4f} |")

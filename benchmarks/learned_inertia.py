@@ -1,11 +1,11 @@
-"""Why the hybrid model damps through the URDF's inertia, not the learned one (docs/math.md §9.13).
+"""Why HybridDamping damps through the URDF's inertia, not the learned one (docs/math.md §9.13).
 
 Runs RobustFEL's defaults on the Panda from rest on its circle under the paper's disturbance
-without friction (the run in which the hybrid model's bound estimate burst when its damping
+without friction (the run in which the bound estimate burst when the hybrid damping
 ``k M Lambda edot`` used the learned inertia), and prints every 20 ms:
 
-* ``||edot||_P`` [rad/s] and the hybrid share ``k`` (:func:`~rfel_pin.controllers.robust_terms.
-  damping_share`);
+* ``||edot||_P`` [rad/s] and the hybrid damping's share ``k`` (:func:`~rfel_pin.controllers.
+  parts.damping_share`, the period's ``Signals.extras["share"]``);
 * ``rho_hat`` [N m];
 * ``min eig M_hat``: the smallest eigenvalue of the symmetric part of the learned inertia
   ``M_hat(q_d)`` [kg m^2], the columns ``Y_SL(q_d, 0, 0, e_i) theta_hat - Y_SL(q_d, 0, 0, 0)
@@ -23,13 +23,12 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Any
 
 import numpy as np
 
 import rfel_pin
-from rfel_pin.controllers import RobustFEL
-from rfel_pin.controllers.robust_terms import damping_share
+from rfel_pin._validation import FloatArray
+from rfel_pin.controllers import RobustFEL, Signals
 from rfel_pin.simulation import paper_scenario, simulate
 from rfel_pin.trajectories import CircleTrajectory
 
@@ -58,12 +57,20 @@ class Logged(RobustFEL):
 
     rows: list[tuple[float, ...]]
 
-    def _compute(self, t: float, q: Any, v: Any, q_d: Any, v_d: Any, a_d: Any) -> Any:
-        tau = super()._compute(t, q, v, q_d, v_d, a_d)
+    def update(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        a_d: FloatArray,
+    ) -> Signals:
+        sig = super().update(t, q, v, q_d, v_d, a_d)
         if self.steps % 20 == 0:
-            e_dot = self.e_dot
+            e_dot = sig.e_dot
             e_dot_norm = math.sqrt(e_dot @ self.P @ e_dot)
-            k = damping_share(e_dot_norm, self.noise_width * self.noise)
+            k = sig.extras["share"]  # damping_share(||edot||_P, the noise band)
             m_hat = learned_inertia(self, q_d)
             m0 = self.robot.mass_matrix(q_d)
             self.rows.append(
@@ -71,13 +78,13 @@ class Logged(RobustFEL):
                     t,
                     e_dot_norm,
                     k,
-                    self.rho_hat,
+                    sig.rho_hat,
                     float(np.linalg.eigvalsh(0.5 * (m_hat + m_hat.T)).min()),
                     slowest_rate(self, q, self.K_D + k * m_hat @ self.Lambda),
                     slowest_rate(self, q, self.K_D + k * m0 @ self.Lambda),
                 )
             )
-        return tau
+        return sig
 
 
 def main() -> None:

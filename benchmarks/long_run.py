@@ -1,6 +1,10 @@
 """Long runs of RobustFEL: are the estimates, the error and the memory bounded over 600 s?
 
-Two cases, each with the library's default gains and a chosen ``sigma``:
+Two cases, each with the library's default gains and parts, with the sigma-modification (28)
+at a chosen ``--sigma`` (``BoundLeak(sigma)``; 0: without ``BoundLeak``) and, with
+``--sigma-theta``, a constant leak of the weights towards ``theta0`` (:class:`WeightDecay`, a
+part of this script; the library's own ``WeightLeak`` leaks only inside the noise band and is
+kept as in ``DEFAULT_PARTS``):
 
 * ``twolink``: the paper's scenario (friction, ``d(t) = [2 sin 3t, cos 5t]``) on the paper's
   circle (:func:`~rfel_pin.simulation.paper_scenario`);
@@ -40,7 +44,9 @@ from typing import Any
 import numpy as np
 
 from rfel_pin import Robot, load_robot
+from rfel_pin._validation import FloatArray
 from rfel_pin.controllers import RobustFEL
+from rfel_pin.controllers.parts import DEFAULT_PARTS, BoundLeak, Part, replace, without
 from rfel_pin.simulation import (
     Scenario,
     SimulationResult,
@@ -206,12 +212,42 @@ def heap_growth(
     return lines
 
 
+class WeightDecay(Part):
+    """A constant leak of the weights towards ``theta0`` after (20)'s Euler step, everywhere
+    (not only inside the noise band): ``theta_hat_dot = Gamma (Y^T s - sigma (theta_hat -
+    theta0))``, the sigma-modification (28) applied to the weights (before the parts API,
+    RobustFEL's ``sigma_theta``; ``AdaptiveFEL`` keeps it as ``sigma_theta``)."""
+
+    def __init__(self, sigma: float) -> None:
+        self.sigma = sigma
+
+    def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
+        pull = self.sigma * (ctrl.theta_hat - ctrl.theta0)  # at the weights before the step
+        Gamma = ctrl.Gamma
+        return theta - ctrl.dt * (Gamma * pull if isinstance(Gamma, float) else Gamma @ pull)
+
+    def options(self) -> dict[str, Any]:
+        return {"sigma": self.sigma}
+
+
+def leaks(sigma: float, sigma_theta: float) -> tuple[Part, ...]:
+    """``DEFAULT_PARTS`` with ``BoundLeak(sigma)`` (none for 0) and, for ``sigma_theta > 0``,
+    :class:`WeightDecay`."""
+    parts = replace(DEFAULT_PARTS, BoundLeak(sigma)) if sigma else without(DEFAULT_PARTS, BoundLeak)
+    return (*parts, WeightDecay(sigma_theta)) if sigma_theta else parts
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--robot", choices=("twolink", "panda"), default="twolink")
-    parser.add_argument("--sigma", type=float, default=0.01, help="sigma-modification [1/s]")
     parser.add_argument(
-        "--sigma-theta", type=float, default=0.0, help="leak of the weights to theta0 [1/s]"
+        "--sigma", type=float, default=0.01, help="BoundLeak's sigma [1/s] (0: without it)"
+    )
+    parser.add_argument(
+        "--sigma-theta",
+        type=float,
+        default=0.0,
+        help="a constant leak of the weights to theta0 [1/s] (WeightDecay; 0: none)",
     )
     parser.add_argument("--duration", type=float, default=600.0, help="simulated time [s]")
     parser.add_argument("--report-every", type=float, default=60.0, help="[s] between reports")
@@ -221,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     robot, trajectory, scenario = case(args.robot)
-    ctrl = RobustFEL(robot, dt=scenario.dt, sigma=args.sigma, sigma_theta=args.sigma_theta)
+    ctrl = RobustFEL(robot, dt=scenario.dt, parts=leaks(args.sigma, args.sigma_theta))
     plant = scenario.plant(robot, seed=0)
     limit = plant.torque_limit if plant.torque_limit is not None else np.full(robot.nv, np.inf)
     period = float(trajectory.period or 2.0)

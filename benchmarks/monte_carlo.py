@@ -211,7 +211,9 @@ def main(argv: list[str] | None = None) -> int:
         "--saturation-relax",
         type=float,
         default=None,
-        help="Controller.saturation_relax [1/s] (default: the library's; 0: pure freeze)",
+        help="the relaxation rate under saturation [1/s]: RobustFEL's SaturationFreeze(relax=...), "
+        "the other learning controllers' saturation_relax (default: the library's; 0: pure "
+        "freeze)",
     )
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="write every run and the summary to this file")

@@ -41,7 +41,7 @@ README = REPO / "README.md"
 ROBUSTNESS = REPO / "docs" / "robustness.md"
 PAPER_JSON = RESULTS / "paper_table.json"
 SATURATION_JSON = RESULTS / "saturation.json"
-#: Monte-Carlo runs on seeds that chose nothing (saturation_relax = 100 was chosen on the
+#: Monte-Carlo runs on seeds that chose nothing (SaturationFreeze(relax=100) was chosen on the
 #: two-link seeds 0-199 and the Panda seeds 0-49).
 HELD_OUT = {
     "twolink": RESULTS / "monte_carlo_twolink_heldout.json",

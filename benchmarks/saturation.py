@@ -5,12 +5,15 @@ torques are clipped at ``--limit`` N m and it starts ``--offset`` rad away from 
 both joints (opposite signs), so the first fraction of a second saturates.  Policies, applied
 on the step after a clipped torque:
 
-* ``freeze + relax`` (the library's): the laws are not integrated, and ``theta_hat`` and
-  ``a_hat`` relax towards ``theta0`` and ``a0`` at ``saturation_relax`` = 100 /s;
-* ``freeze``: the same with ``saturation_relax = 0``: the estimates keep their values;
-* ``learn``: the laws run on as if nothing was clipped (no anti-wind-up);
-* ``leak <r>``: the laws run on and both estimates also decay at rate ``r`` [1/s] towards
-  ``theta0`` and 0 (a sigma-modification switched on by saturation).
+* ``freeze + relax`` (the library's, ``DEFAULT_PARTS``): ``SaturationFreeze()``: the laws are
+  not integrated, and ``theta_hat`` and ``a_hat`` relax towards ``theta0`` and ``a0`` at
+  ``relax`` = 100 /s;
+* ``freeze``: ``SaturationFreeze(relax=0)``: the estimates keep their values;
+* ``learn``: without ``SaturationFreeze``: the laws run on as if nothing was clipped (no
+  anti-wind-up);
+* ``leak <r>``: without ``SaturationFreeze``, with this script's ``SaturationLeak(r)``: the
+  laws run on and both estimates also decay at rate ``r`` [1/s] towards ``theta0`` and 0 (a
+  sigma-modification switched on by saturation).
 
 Example::
 
@@ -97,7 +100,7 @@ def policy_row(
         disturbance=paper_disturbance(),
         torque_limit=[limit, limit],
     )
-    ctrl = cls(robot, dt=1e-3)
+    ctrl = cls(robot, 1e-3)
     q0 = circle.q_start + np.array([offset, -offset])
     res = simulate(robot, ctrl, circle, duration, plant=plant, q0=q0)
     sat = (np.abs(res.tau) >= limit - 1e-9).any(axis=1)
@@ -162,7 +165,10 @@ def steady_limits(robot: Any, circle: CircleTrajectory, reference: float, durati
         f"unlimited run ({limit[0]:.3g}, {limit[1]:.3g}) N m, starting on the circle, "
         f"{duration:g} s\n"
     )
-    print("| saturation_relax [1/s] | saturated steps (all / last period) | last-period RMS [mm] |")
+    print(
+        "| SaturationFreeze relax [1/s] | saturated steps (all / last period) | "
+        "last-period RMS [mm] |"
+    )
     print("|---|---|---|")
     for relax in (0.0, 20.0, 100.0):
         plant = Plant(

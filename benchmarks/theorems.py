@@ -1,6 +1,6 @@
 """The measurements behind tests/test_theorems.py, over longer horizons than a test affords.
 
-1. Theorem 1 exactly as stated (``Phi_min=0, sampled_boundary=False, sigma=0``), zero
+1. Theorem 1 exactly as stated (``RobustFEL(..., parts=())``: none of the parts), zero
    weights, rigid Pinocchio basis, ideal two-link plant: the last-2 s joint RMS error at
    4, 8, 12 and 16 s for dt = 1, 0.5, 0.25 ms, with learning and with learning off
    (``Gamma`` x 1e-12), and the order in dt of the floor at the last time.

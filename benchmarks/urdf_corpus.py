@@ -167,10 +167,12 @@ def blowup_numbers(dt: float = 1e-3) -> dict[str, float]:
     ``s+ = (I - dt M^-1 (K_D + k P)) s`` is stable only while ``dt lambda_max(M^-1 (K_D + k
     P)) < 2``.  Returns ``dt lambda_max(M^-1 K_D)`` for the former default ``K_D = 60
     diag(m)`` (``kd_share_before``) and the present one (``kd_share``), the layer's share
-    before (``layer_share_before``, the fixed ``boundary_gain`` 0.5) and now (``layer_share``).
+    before (``layer_share_before``, a fixed layer gain 0.5) and now (``layer_share``, the
+    ``LayerCap`` part's ``c_eff``).
     """
     from rfel_pin import CircleTrajectory, RobustFEL
     from rfel_pin.controllers.defaults import inverse_inertia_bound, robot_scales, sampled_gain
+    from rfel_pin.controllers.parts import LayerCap
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -181,12 +183,13 @@ def blowup_numbers(dt: float = 1e-3) -> dict[str, float]:
     ctrl = RobustFEL(robot, dt=dt)
     zero = np.zeros(robot.nv)
     ctrl.step(0.0, q0, zero, q0, zero, zero)  # the first step fixes M_start (the cap's M)
+    cap = next(part for part in ctrl.parts if isinstance(part, LayerCap))
     return {
         "kd_share_before": sampled_gain(m0, min(60.0, 0.15 / dt) * sc.m, dt),
         "layer_share_before": 0.5,
         "kd_share": sampled_gain(m0, ctrl.K_D, dt),
-        # k dt lambda_max(P^1/2 M^-1 P^1/2) at the largest layer gain k = 1 / boundary_cap
-        "layer_share": dt * inverse_inertia_bound(ctrl.P, (m0,)) / ctrl.boundary_cap(),
+        # k dt lambda_max(P^1/2 M^-1 P^1/2) at the largest layer gain k = 1 / cap
+        "layer_share": dt * inverse_inertia_bound(ctrl.P, (m0,)) / cap.cap,
     }
 
 
