@@ -60,35 +60,33 @@ OPT = "tests/test_options.py"
 MET = "tests/test_metrics.py"
 LAWS = "tests/test_laws.py"
 CE = "tests/test_controller_equations.py"
-#: the side-by-side step of the equations, default gains (RobustFEL: regressor="hybrid")
+#: the side-by-side step of the equations, default gains (RobustFEL: DEFAULT_PARTS)
 CE_RFEL = f"{CE}::test_default_step_equals_the_equations[RobustFEL-twolink]"
 CE_AFEL = f"{CE}::test_default_step_equals_the_equations[AdaptiveFEL-twolink]"
 CE_GAINS = f"{CE}::test_gains_changed_between_steps_take_effect"
 RT = "tests/test_robust_terms.py"
+TP = "tests/test_theorem_parts.py"
+CTRL = "tests/test_controllers.py"
+REL = "tests/test_reliability.py"
 DIV = "tests/test_divergence.py"
 GAINS = "tests/test_gains.py"
-#: files whose per-period code has a compiled twin (rfel_pin/compiled.py) that the defaults
-#: run: a mutant there is also run against the twin's equality test
-TWINNED = frozenset(
-    {
-        "rfel_pin/controllers/robust.py",
-        "rfel_pin/controllers/robust_terms.py",
-        "rfel_pin/controllers/learning.py",
-        "rfel_pin/bases/pinocchio_basis.py",
-        "rfel_pin/robot.py",
-        "rfel_pin/simulation/plant.py",
-        "rfel_pin/simulation/divergence.py",
-        "rfel_pin/simulation/disturbance.py",
-        "rfel_pin/simulation/recording.py",
-    }
-)
-COMPILED = "tests/test_compiled.py"
 #: tests added for claims this script found unguarded
 GUARD = "tests/test_mutation_guards.py"
 STRESS = "tests/test_urdf_stress.py"
 ROBUST = "rfel_pin/controllers/robust.py"
 TERMS = "rfel_pin/controllers/robust_terms.py"
 LEARNING = "rfel_pin/controllers/learning.py"
+ADAPTIVE = "rfel_pin/controllers/adaptive.py"
+#: the parts of RobustFEL (rfel_pin/controllers/parts/)
+PARTS = "rfel_pin/controllers/parts"
+LAYER_CAP = f"{PARTS}/layer_cap.py"
+NOISE_BAND = f"{PARTS}/noise_band.py"
+HYBRID = f"{PARTS}/hybrid_damping.py"
+LEAKS = f"{PARTS}/leaks.py"
+FREEZE = f"{PARTS}/saturation.py"
+FITTED = f"{PARTS}/fitted_damping.py"
+NORM = f"{PARTS}/weighted_norm.py"
+DESIRED = f"{PARTS}/desired_regressor.py"
 ROBOT = "rfel_pin/robot.py"
 CLI = "rfel_pin/cli"
 
@@ -110,37 +108,37 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "learning law (20) sign flipped (RobustFEL)",
         ROBUST,
-        (r"self\.adapt_weights\(Y, s\)  # \(20\)",),
-        "self.adapt_weights(Y, -s)  # (20)",
+        (r"theta = self\.theta_hat \+ self\.dt \* _times\(self\.Gamma, Y\.T @ s\)",),
+        "theta = self.theta_hat - self.dt * _times(self.Gamma, Y.T @ s)",
         (f"{TH}::test_lyapunov_22_never_increases_and_falls_at_least_as_fast_as_27",),
     ),
     M(
         "learning switched off (RobustFEL, rate x 1e-12)",
         ROBUST,
-        (r"self\.adapt_weights\(Y, s\)  # \(20\)",),
-        "self.adapt_weights(1e-12 * Y, s)  # (20)",
+        (r"theta = self\.theta_hat \+ self\.dt \* _times\(self\.Gamma, Y\.T @ s\)",),
+        "theta = self.theta_hat + 1e-12 * self.dt * _times(self.Gamma, Y.T @ s)",
         (f"{TH}::test_theorem1_learning_makes_the_error_several_times_smaller",),
     ),
     M(
-        "learning law (30) sign flipped (AdaptiveFEL and the shared law)",
-        LEARNING,
+        "learning law (30) sign flipped (AdaptiveFEL)",
+        ADAPTIVE,
         (r"self\.theta_hat = self\.theta_hat \+ self\.dt \* rate",),
         "self.theta_hat = self.theta_hat - self.dt * rate",
         (f"{TH}::test_lyapunov_32_ideal_plant_falls_by_the_integral_of_s_kd_s",),
     ),
     M(
         "learning switched off (AdaptiveFEL, rate x 1e-12)",
-        "rfel_pin/controllers/adaptive.py",
-        (r"self\.adapt_weights\(Y, s\)  # \(30\)",),
-        "self.adapt_weights(1e-12 * Y, s)  # (30)",
+        ADAPTIVE,
+        (r"self\.theta_hat = self\.theta_hat \+ self\.dt \* rate",),
+        "self.theta_hat = self.theta_hat + 1e-12 * self.dt * rate",
         (f"{TH}::test_theorem2_v32_falls_outside_the_ball_of_31",),
     ),
     M(
-        "weight leak sigma_theta pushes away from theta0",
-        LEARNING,
+        "AdaptiveFEL's weight leak sigma_theta pushes away from theta0",
+        ADAPTIVE,
         (r"gradient = gradient - self\.sigma_theta \* \(self\.theta_hat - self\.theta0\)",),
         "gradient = gradient + self.sigma_theta * (self.theta_hat - self.theta0)",
-        (f"{CE}::test_full_matrix_gains_equal_the_equations",),
+        (f"{GUARD}::test_adaptive_fel_weight_leak_pulls_towards_theta0",),
     ),
     # ---- filtered error and reference signals (10)
     M(
@@ -239,16 +237,9 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "bound adaptation (21) sign flipped",
         ROBUST,
-        (r"a_dot = self\.gamma \* s_out \* Y_rho - self\.sigma \* self\.a_hat",),
-        "a_dot = -self.gamma * s_out * Y_rho - self.sigma * self.a_hat",
+        (r"a_dot = self\.gamma \* s_bound \* Y_rho",),
+        "a_dot = -self.gamma * s_bound * Y_rho",
         (f"{LAWS}::test_bound_estimate_follows_15_and_21",),
-    ),
-    M(
-        "sigma-modification (28) leak sign flipped",
-        ROBUST,
-        (r"a_dot = self\.gamma \* s_out \* Y_rho - self\.sigma \* self\.a_hat",),
-        "a_dot = self.gamma * s_out * Y_rho + self.sigma * self.a_hat",
-        (CE_RFEL,),
     ),
     M(
         "rho_hat (15) without its quadratic term",
@@ -265,39 +256,187 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{LAWS}::test_boundary_layer_decays_at_alpha",),
     ),
     M(
-        "Phi_min ignored",
+        "(19) evaluated in Phi, the parts' layers ignored",
         ROBUST,
-        (r"layer = max\(self\.Phi, self\.Phi_min, ",),
-        "layer = max(self.Phi, 0.0, ",
-        (f"{OPT}::test_phi_min_floors_the_boundary_layer",),
+        (r"tau_r = robust_term\(rho_hat, P_s, s_norm, Phi_eff\)",),
+        "tau_r = robust_term(rho_hat, P_s, s_norm, self.Phi)",
+        (CE_RFEL,),
     ),
     M(
-        "boundary cap (sampled_boundary) ignored",
+        "(19) along s instead of P s",
         ROBUST,
-        (r"if self\.sampled_boundary:\n\s+layer = max",),
-        "if False:\n            layer = max",
+        (r"P_s = self\.P @ s  # \(nv,\)",),
+        "P_s = s  # (nv,)",
+        (CE_RFEL,),
+    ),
+    M(
+        "(10) without the damping hooks' torque",
+        ROBUST,
+        (r"tau_pd = tau_pd \+ tau_h",),
+        "pass",
+        (f"{CTRL}::test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",),
+    ),
+    M(
+        "the law ignores WeightedNorm (P = I)",
+        ROBUST,
+        (r"self\.P = norm\[-1\]\.norm\(self\) if norm else np\.eye\(robot\.nv\)",),
+        "self.P = np.eye(robot.nv)",
+        (f"{LAWS}::test_bound_estimate_follows_15_and_21",),
+    ),
+    M(
+        "the law learns while a part says it must not (learns hook ignored)",
+        ROBUST,
+        (r"if all\(part\.learns\(self\.saturated\) for part in hooks\[\"learns\"\]\):",),
+        "if True:",
+        (f"{TP}::test_saturation_freeze_is_the_part_that_freezes_learning",),
+    ),
+    M(
+        "(20)'s Y always at the desired point (the paper's measured Y ignored)",
+        ROBUST,
+        (r"Y = self\.basis\.slotine_li\(q, v, v_r, a_r\)",),
+        "Y = self.basis.slotine_li(q_d, v_d, v_d, a_d)",
+        (f"{CTRL}::test_learning_law_matches_eq_20",),
+    ),
+    # ---- the parts of RobustFEL (rfel_pin/controllers/parts/), one or two each
+    M(
+        "WeightedNorm's default P is I",
+        NORM,
+        (r"return ctrl\.scales\.P",),
+        "return np.eye(ctrl.robot.nv)",
+        (f"{GUARD}::test_weighted_norm_default_is_the_joint_inertia_scales",),
+    ),
+    M(
+        "WeightedNorm(P) ignored (the default P)",
+        NORM,
+        (r"if self\.P is None:",),
+        "if True:",
+        (f"{GAINS}::test_changed_gain_equals_a_controller_built_with_it[robust_fel-P]",),
+    ),
+    M(
+        "FittedDamping never fits K_D",
+        FITTED,
+        (r"fitted = start_damping\(ctrl\.scales, ctrl\.K_D, M_start, ctrl\.dt\)",),
+        "fitted = ctrl.K_D",
+        (f"{STRESS}::test_default_diagonal_damping_is_lowered_to_the_budget_at_the_start_pose",),
+    ),
+    M(
+        "FittedDamping keeps the diagonal's Gamma on a coupled chain",
+        FITTED,
+        (r"if sc\.coupled and \"Gamma\" in ctrl\.defaulted:",),
+        "if False:",
+        (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
+    ),
+    M(
+        "LayerCap.layer returns Phi (no cap)",
+        LAYER_CAP,
+        (r"return max\(Phi, rho_hat \* rho_hat \* self\.cap\)",),
+        "return Phi",
         (f"{OPT}::test_boundary_gain_sets_the_sampled_layer",),
     ),
     M(
-        "boundary cap rho_hat * cap instead of rho_hat^2 * cap",
-        ROBUST,
-        (r"layer = max\(layer, rho_hat \* rho_hat \* self\.boundary_cap\(\)\)",),
-        "layer = max(layer, rho_hat * self.boundary_cap())",
+        "LayerCap rho_hat * cap instead of rho_hat^2 * cap",
+        LAYER_CAP,
+        (r"return max\(Phi, rho_hat \* rho_hat \* self\.cap\)",),
+        "return max(Phi, rho_hat * self.cap)",
         (f"{OPT}::test_boundary_gain_sets_the_sampled_layer",),
     ),
     M(
-        "boundary_gain ignored (fixed 0.5)",
-        ROBUST,
-        (r"c_eff = min\(self\.boundary_gain, ",),
+        "LayerCap(gain) ignored (fixed 0.5)",
+        LAYER_CAP,
+        (r"c_eff = min\(self\.gain, ",),
         "c_eff = min(0.5, ",
         (f"{OPT}::test_boundary_gain_sets_the_sampled_layer",),
     ),
     M(
         "LOOP_BUDGET 1.5 -> 3 (the K_D share no longer limits the layer)",
-        ROBUST,
+        LAYER_CAP,
         (r"^LOOP_BUDGET = 1\.5$",),
         "LOOP_BUDGET = 3.0",
         (f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",),
+    ),
+    M(
+        "NoiseBand dead zone removed (the bound adapts on the whole ||s||_P)",
+        NOISE_BAND,
+        (r"return max\(s_norm - band, 0\.0\)",),
+        "return s_norm",
+        (CE_RFEL,),
+    ),
+    M(
+        "NoiseBand layer off (the layer ignores the noise level)",
+        NOISE_BAND,
+        (r"return max\(Phi, rho_hat \* band\)",),
+        "return Phi",
+        (CE_RFEL,),
+    ),
+    M(
+        "NoiseBand level w = sqrt(nu) instead of sqrt(nu / 2)",
+        NOISE_BAND,
+        (r"return self\.width \* math\.sqrt\(0\.5 \* self\.power\)",),
+        "return self.width * math.sqrt(self.power)",
+        (CE_RFEL,),
+    ),
+    M(
+        "DesiredRegressor evaluates Y at the measured state",
+        DESIRED,
+        (r"return ctrl\.basis\.slotine_li\(x\.q_d, x\.v_d, x\.v_d, x\.a_d\)",),
+        "return ctrl.basis.slotine_li(x.q, x.v, x.v_r, x.a_r)",
+        (CE_RFEL,),
+    ),
+    M(
+        "HybridDamping share forced to 1 (damps inside the noise band too)",
+        HYBRID,
+        (r"share = damping_share\(math\.sqrt\(e_dot @ ctrl\.P @ e_dot\), band\)",),
+        "share = 1.0",
+        (f"{CTRL}::test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",),
+    ),
+    M(
+        "HybridDamping with the inertia's sign flipped (a negative damping)",
+        HYBRID,
+        (r"M0 = ctrl\.robot\.mass_matrix\(q_d\)",),
+        "M0 = -ctrl.robot.mass_matrix(q_d)",
+        (f"{CTRL}::test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",),
+    ),
+    M(
+        "WeightLeak sign flipped (pushes away from theta0)",
+        LEAKS,
+        (r"return theta - ctrl\.dt \* \(Gamma \* pull",),
+        "return theta + ctrl.dt * (Gamma * pull",
+        (CE_RFEL,),
+    ),
+    M(
+        "WeightLeak off",
+        LEAKS,
+        (r"rate = self\.sigma \* \(1\.0 if s_norm <= band else band / s_norm\)",),
+        "rate = 0.0",
+        (CE_RFEL,),
+    ),
+    M(
+        "BoundLeak off ((21) without the sigma-modification)",
+        LEAKS,
+        (r"return a_dot - self\.sigma \* a_hat",),
+        "return a_dot",
+        (f"{LAWS}::test_bound_estimate_follows_15_and_21",),
+    ),
+    M(
+        "BoundLeak (28) sign flipped",
+        LEAKS,
+        (r"return a_dot - self\.sigma \* a_hat",),
+        "return a_dot + self.sigma * a_hat",
+        (CE_RFEL,),
+    ),
+    M(
+        "SaturationFreeze never freezes",
+        FREEZE,
+        (r"return not saturated",),
+        "return True",
+        (f"{TP}::test_saturation_freeze_is_the_part_that_freezes_learning",),
+    ),
+    M(
+        "SaturationFreeze never relaxes",
+        FREEZE,
+        (r"if saturated and self\.relax:",),
+        "if False:",
+        (f"{REL}::test_saturation_report_freezes_and_relaxes_the_estimates",),
     ),
     M(
         "Lyapunov method (22) replaced by Phi / alpha",
@@ -313,76 +452,6 @@ MUTANTS: tuple[Mutant, ...] = (
         "return 0.5 * float(s @ M @ s)",
         (f"{LAWS}::test_recorded_lyapunov_is_22_and_32",),
     ),
-    # ---- RobustFEL with real sensors: regressor, noise level, dead zone, layer
-    M(
-        'regressor="hybrid" (the default) ignored (always measured)',
-        ROBUST,
-        (r'if self\.regressor == "measured":(?=\n\s+Y = self\.basis)',),
-        "if True:",
-        (CE_RFEL,),
-    ),
-    M(
-        'regressor="measured" ignored (always desired)',
-        ROBUST,
-        (r'if self\.regressor == "measured":(?=\n\s+Y = self\.basis)',),
-        "if False:",
-        ("tests/test_controllers.py::test_learning_law_matches_eq_20",),
-    ),
-    M(
-        "hybrid model without its Lambda edot share (the desired model alone)",
-        ROBUST,
-        (r'if self\.regressor == "hybrid":(?=\n\s+# "hybrid")',),
-        "if False:",
-        (
-            "tests/test_controllers.py::"
-            "test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",
-        ),
-    ),
-    M(
-        "hybrid damping with the inertia's sign flipped (a negative damping)",
-        ROBUST,
-        (r"M0 = self\.robot\.mass_matrix\(q_d\)",),
-        "M0 = -self.robot.mass_matrix(q_d)",
-        ("tests/test_compiled.py",),
-    ),
-    M(
-        "compiled step: the hybrid damping left out of tau_pd",
-        "rfel_pin/compiled.py",
-        (r"rows\[TAU_PD, i\] \+= tau_h\[i\]",),
-        "pass",
-        (
-            "tests/test_controllers.py::"
-            "test_hybrid_model_adds_the_urdf_inertia_damping_outside_the_noise_band",
-        ),
-    ),
-    M(
-        "the weights' leak inside the noise band off",
-        ROBUST,
-        (r"rate = self\.sigma_noise \* \(1\.0 if s_norm <= band else band / s_norm\)",),
-        "rate = 0.0",
-        (CE_RFEL,),
-    ),
-    M(
-        "noise_width dead zone off (bound adapts on the whole ||s||_P)",
-        ROBUST,
-        (r"s_out = max\(s_norm - self\.noise_width \* noise, 0\.0\)",),
-        "s_out = s_norm",
-        (CE_RFEL,),
-    ),
-    M(
-        "noise_width layer off (the layer ignores the noise level)",
-        ROBUST,
-        (r"layer = max\(self\.Phi, self\.Phi_min, rho_hat \* self\.noise_width \* self\.noise\)",),
-        "layer = max(self.Phi, self.Phi_min)",
-        (CE_RFEL,),
-    ),
-    M(
-        "noise level w = sqrt(nu) instead of sqrt(nu / 2)",
-        ROBUST,
-        (r"return math\.sqrt\(0\.5 \* self\.noise_power\)",),
-        "return math.sqrt(self.noise_power)",
-        (CE_RFEL,),
-    ),
     # ---- gains: a changed gain re-derives what depends on it
     M(
         "Gain.__set__ does not call _derive",
@@ -392,18 +461,18 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{GAINS}::test_changed_gain_equals_a_controller_built_with_it", CE_GAINS),
     ),
     M(
-        "RobustFEL._derive keeps the noise mean's step of the first dt",
-        ROBUST,
-        (r"self\._noise_keep = 1\.0 - math\.exp\(-self\.dt / self\.noise_window\)",),
-        "self._noise_keep = getattr(self, '_noise_keep', None) or "
-        "1.0 - math.exp(-self.dt / self.noise_window)",
+        "NoiseBand.derive keeps the noise mean's step of the first dt",
+        NOISE_BAND,
+        (r"self\.keep = 1\.0 - math\.exp\(-ctrl\.dt / self\.window\)",),
+        "self.keep = getattr(self, 'keep', None) or 1.0 - math.exp(-ctrl.dt / self.window)",
         (CE_GAINS, f"{GAINS}::test_changed_gain_equals_a_controller_built_with_it"),
     ),
     M(
-        "RobustFEL._derive keeps K_D's share of the first K_D",
-        ROBUST,
-        (r"self\._kd_share = sampled_gain\(self\.M_start, self\.K_D, self\.dt\)",),
-        "self._kd_share = self._kd_share or sampled_gain(self.M_start, self.K_D, self.dt)",
+        "LayerCap.derive keeps K_D's share of the first K_D",
+        LAYER_CAP,
+        (r"share = sampled_gain\(self\.M_start, ctrl\.K_D, ctrl\.dt\)",),
+        "share = self.__dict__.setdefault("
+        "'_share', sampled_gain(self.M_start, ctrl.K_D, ctrl.dt))",
         (
             CE_GAINS,
             f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",
@@ -415,13 +484,6 @@ MUTANTS: tuple[Mutant, ...] = (
         "rfel_pin/controllers/defaults.py",
         (r"    if scales\.coupled:\n        return scales\.bandwidth",),
         "    if False:\n        return scales.bandwidth",
-        (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
-    ),
-    M(
-        "RobustFEL's Gamma at the lowered kappa on a coupled chain",
-        ROBUST,
-        (r"if Gamma is None and K_D is None and sc\.coupled:",),
-        "if False:",
         (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
     ),
     M(
@@ -541,8 +603,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "divergence bound doubled where it is tested",
         "rfel_pin/simulation/divergence.py",
-        (r"within = np\.abs\(np\.concatenate\(\(v, tau\)\)\) <= self\.bounds",),
-        "within = np.abs(np.concatenate((v, tau))) <= 2.0 * self.bounds",
+        (r"if not abs\(x\) <= bound:  # also for a NaN",),
+        "if not abs(x) <= 2.0 * bound:",
         (f"{DIV}::test_a_torque_at_the_bound_passes_and_beyond_it_stops",),
     ),
     # ---- CLI flags
@@ -704,11 +766,8 @@ def run_mutant(mutant: Mutant, python: str, timeout: float) -> Outcome:
         missing = [t for t in mutant.tests if not (root / t.split("::")[0]).exists()]
         if missing:
             return Outcome(mutant, "skipped", f"test file missing: {missing[0]}", 0.0)
-        tests = mutant.tests
-        if mutant.path in TWINNED:  # the default runs the compiled twin of the mutated code
-            tests = (*tests, COMPILED)
         try:
-            proc = _pytest(root, python, tests, timeout)
+            proc = _pytest(root, python, mutant.tests, timeout)
         except subprocess.TimeoutExpired:
             return Outcome(mutant, "killed", f"timeout after {timeout:g} s", timeout)
         seconds = time.perf_counter() - start

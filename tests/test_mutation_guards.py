@@ -88,3 +88,38 @@ def test_divergence_torque_scale_is_the_inertia_term_without_limit_or_gravity(
     limits = DivergenceLimits.of(robot, robot.neutral())
     assert limits.torque_scale[0] == pytest.approx(5.1, rel=1e-12)
     assert limits.torque[0] == pytest.approx(510.0, rel=1e-12)
+
+
+def test_adaptive_fel_weight_leak_pulls_towards_theta0(cached_robot: Callable[[str], Robot]) -> None:
+    """AdaptiveFEL with ``sigma_theta > 0``: one step moves the weights by ``dt Gamma (Y^T s -
+    sigma_theta (theta_hat - theta0))``, ``Y = Y_SL(q, v, v_r, a_r)``, from weights off
+    ``theta0``.  Mutant: "AdaptiveFEL's weight leak sigma_theta pushes away from theta0"."""
+    from rfel_pin.controllers import AdaptiveFEL
+
+    robot = cached_robot("twolink")
+    ctrl = AdaptiveFEL(robot, dt=1e-3, sigma_theta=0.5)
+    offset = np.linspace(-1.0, 1.0, ctrl.theta_hat.size)
+    ctrl.theta_hat = ctrl.theta0 + offset
+    q = pin.neutral(robot.model) + 0.3
+    q_d, v, v_d, a_d = q + 0.02, np.array([0.1, -0.2]), np.array([0.3, 0.1]), np.array([1.0, 0.5])
+    e, e_dot, s, v_r, a_r = ctrl.reference_signals(q, v, q_d, v_d, a_d)
+    Y = ctrl.basis.slotine_li(q, v, v_r, a_r)
+    expected = ctrl.theta_hat + 1e-3 * ctrl.Gamma * (Y.T @ s - 0.5 * offset)
+    ctrl.step(0.0, q, v, q_d, v_d, a_d)
+    np.testing.assert_allclose(ctrl.theta_hat, expected, rtol=1e-12, atol=1e-14)
+
+
+def test_weighted_norm_default_is_the_joint_inertia_scales(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """The default parts' norm weight is ``P = diag(m) / max(m)``, ``m`` the joints' inertia
+    scales (``robot_scales(robot, dt).m``); without WeightedNorm it is ``I``.  Mutants:
+    "WeightedNorm's default P is I" and "the law ignores WeightedNorm (P = I)"."""
+    from rfel_pin.controllers.defaults import robot_scales
+    from rfel_pin.controllers.parts import DEFAULT_PARTS, WeightedNorm, without
+
+    robot = cached_robot("panda")
+    m = robot_scales(robot, 1e-3).m
+    np.testing.assert_allclose(RobustFEL(robot, dt=1e-3).P, np.diag(m / m.max()), rtol=1e-12)
+    bare = RobustFEL(robot, dt=1e-3, parts=without(DEFAULT_PARTS, WeightedNorm))
+    np.testing.assert_array_equal(bare.P, np.eye(robot.nv))
