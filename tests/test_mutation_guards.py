@@ -90,7 +90,9 @@ def test_divergence_torque_scale_is_the_inertia_term_without_limit_or_gravity(
     assert limits.torque[0] == pytest.approx(510.0, rel=1e-12)
 
 
-def test_adaptive_fel_weight_leak_pulls_towards_theta0(cached_robot: Callable[[str], Robot]) -> None:
+def test_adaptive_fel_weight_leak_pulls_towards_theta0(
+    cached_robot: Callable[[str], Robot],
+) -> None:
     """AdaptiveFEL with ``sigma_theta > 0``: one step moves the weights by ``dt Gamma (Y^T s -
     sigma_theta (theta_hat - theta0))``, ``Y = Y_SL(q, v, v_r, a_r)``, from weights off
     ``theta0``.  Mutant: "AdaptiveFEL's weight leak sigma_theta pushes away from theta0"."""
