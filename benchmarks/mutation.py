@@ -471,8 +471,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "LayerCap.derive keeps K_D's share of the first K_D",
         LAYER_CAP,
         (r"share = sampled_gain\(self\.M_start, ctrl\.K_D, ctrl\.dt\)",),
-        "share = self.__dict__.setdefault("
-        "'_share', sampled_gain(self.M_start, ctrl.K_D, ctrl.dt))",
+        "share = self.__dict__.setdefault('_share', sampled_gain(self.M_start, ctrl.K_D, ctrl.dt))",
         (
             CE_GAINS,
             f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",
