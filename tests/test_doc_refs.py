@@ -19,8 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 MATH = ROOT / "docs" / "math.md"
 
 #: Sections of docs/math.md that another change rewrites; their own citations are checked
-#: once it lands (empty this then).  §10 cites the §9 numbers from before §9 was rewritten.
-PENDING = {"10"}
+#: once it lands (empty this then).
+PENDING: set[str] = set()
 
 CITATION = re.compile(r"§\s?(\d+(?:\.\d+)?)")
 #: What may stand between a document's name and its §-citation: separators, "and", other
