@@ -171,12 +171,10 @@ def step_by_hook(name: str, runs: int, duration: float) -> Rows:
                 label = f"{type(part).__name__}.saturation"
                 part.saturation = _timed(label, part.saturation, spent)  # type: ignore[method-assign]
         try:
-            robust_module.bound_regressor = _timed(  # type: ignore[assignment]
+            robust_module.bound_regressor = _timed(
                 "bound_regressor (15)", saved["bound_regressor"], spent
             )
-            robust_module.robust_term = _timed(  # type: ignore[assignment]
-                "robust_term (19)", saved["robust_term"], spent
-            )
+            robust_module.robust_term = _timed("robust_term (19)", saved["robust_term"], spent)
             simulate(robot, ctrl, circle, duration, scenario=scenario, on_divergence="stop")
         finally:
             for f, value in saved.items():
