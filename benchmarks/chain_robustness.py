@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import urdf_models as um  # noqa: E402  (the chain's URDF, written by the tests' builder)
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, RobustFEL, load_robot, simulate  # noqa: E402
-from rfel_pin.controllers.defaults import KD_BUDGET, robot_scales, sampled_gain  # noqa: E402
+from rfel_pin.controllers.defaults import robot_scales, sampled_gain  # noqa: E402
 from rfel_pin.controllers.parts import (  # noqa: E402
     DEFAULT_PARTS,
     DesiredRegressor,
@@ -117,7 +117,7 @@ def diagonal_rfel(robot: Any, **options: Any) -> Any:
     sc = robot_scales(robot, DT)
     m0 = robot.mass_matrix(CircleTrajectory(robot).q_start)
     k_d = np.diag(sc.kappa * sc.m)
-    k_d = k_d * min(1.0, KD_BUDGET / sampled_gain(m0, k_d, DT))
+    k_d = k_d * min(1.0, sc.damping * DT / sampled_gain(m0, k_d, DT))
     return RobustFEL(robot, dt=DT, K_D=options.pop("K_D", k_d), **options)
 
 

@@ -83,59 +83,13 @@ def velocity_lag(dt: float, cutoff: float) -> float:
 
 
 def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: float) -> Any:
-    """``name`` built with the bandwidths the loop's budget gives (:func:`rfel_pin.loop.
-    loop_bandwidths` for the loop of this run), passed through today's constructors.
-
-    * RobustFEL's ``K_D = kappa M(q0)`` and PD's ``K_v = kappa M(q0)``, ``K_p = (kappa/2)^2
-      M(q0)`` when the diagonal's fastest mode (the median below) exceeds ``bw.damping``
-      (every mode then at ``kappa`` at the start pose), else the diagonal: ``K_D = kappa
-      diag(m)`` and PD's ``K_v = kappa diag(m)``,
-      ``K_p = (kappa/2)^2 diag(m)``: ``kappa = bw.kappa``, lowered until the fastest mode
-      ``dt lambda_max(M^-1 K_D)`` is at most ``bw.damping dt`` (the median over
-      :func:`robot_scales`'s poses, then at the start pose: what ``KD_BUDGET`` does today);
-    * computed torque: ``K_v = bw.kappa``, ``K_p = (bw.kappa/2)^2`` (its modes are ``K_v``);
-    * ``Lambda = bw.lam``, ``Gamma`` at the lowered ``kappa``
-      (:func:`default_adaptation_gain`);
-    * the layer: ``LayerCap(gain=c)``, ``c = dt bw.layer(kd)`` with ``kd = lambda_max(M(q0)^-1
-      K_D)``, which today's cap uses as its share while ``kd dt + c <= LOOP_BUDGET = 1.5``.
-    """
-    from rfel_pin.controllers.defaults import (
-        default_adaptation_gain,
-        robot_scales,
-        sampled_gain,
-    )
-    from rfel_pin.loop import Loop, loop_bandwidths
+    """``name`` built for the loop of this run, declared: ``cls(robot, dt=dt, loop=Loop(...))``
+    (the library sizes every default gain within the loop's budget, docs/math.md §10)."""
+    from rfel_pin.loop import Loop
 
     loop = Loop(torque_delay=delay * dt, velocity_lag=velocity_lag(dt, cutoff))
-    bw = loop_bandwidths(loop, dt)
-    sc = robot_scales(robot, dt)
-    if name == "computed_torque":
-        return ComputedTorque(robot, dt=dt, K_p=(bw.kappa / 2) ** 2, K_v=bw.kappa)
-    kappa = bw.kappa
-    median = float(np.median([sampled_gain(m, kappa * sc.m, dt) for m in sc.mass_samples]))
-    M0 = robot.mass_matrix(trajectory(robot).sample(0.0)[0])
-    inertia_shape = median > bw.damping * dt and KD_SHAPE == "auto"
-    if inertia_shape:  # the diagonal does not fit the damping limit: K_D = kappa M(q0)
-        M_sym = 0.5 * (M0 + M0.T)
-        if name == "pd":  # the same shape for PD: K_v = kappa M(q0), K_p = (kappa/2)^2 M(q0)
-            return PD(robot, dt=dt, K_p=(kappa / 2) ** 2 * M_sym, K_v=kappa * M_sym)
-        K_D = kappa * M_sym
-        share = kappa * dt  # every mode of M(q0)^-1 K_D at kappa
-    else:
-        if median > bw.damping * dt:  # the coupled cut, at the budget's damping limit
-            kappa *= bw.damping * dt / median
-        share = sampled_gain(M0, kappa * sc.m, dt)
-        if share > bw.damping * dt:  # the start pose (start_damping)
-            kappa *= bw.damping * dt / share
-            share = bw.damping * dt
-        K_D = np.diag(kappa * sc.m)
-    if name == "pd":
-        return PD(robot, dt=dt, K_p=(kappa / 2) ** 2 * sc.m, K_v=kappa * sc.m)
-    probe = RobustFEL(robot, dt=dt)
-    Gamma = default_adaptation_gain(robot, probe.basis, sc, kappa=kappa)
-    c = bw.layer(share / dt) * dt
-    parts = replace(DEFAULT_PARTS, LayerCap(gain=c))
-    return RobustFEL(robot, dt=dt, K_D=K_D, Lambda=bw.lam, Gamma=Gamma, parts=parts)
+    cls = {"pd": PD, "computed_torque": ComputedTorque, "robust_fel": RobustFEL}[name]
+    return cls(robot, dt=dt, loop=loop)
 
 
 #: ``"auto"``: RobustFEL's ``K_D`` takes the inertia's shape ``kappa M(q0)`` where the
@@ -256,12 +210,13 @@ def paper_check() -> str:
     c = bw.layer(share / dt) * dt
     lines = [
         f"K_D's share at q0 {share:.3f}; the budget's layer share {c:.3f}; today's c_eff "
-        f"{min(0.5, max(1.5 - share, 0.05)):.3f}; kappa {bw.kappa:g}, lam {bw.lam:g}",
+        f"{min(0.5, max(1.5 - share, 0.05)):.3f} (before the loop's budget); kappa {bw.kappa:g}, "
+        f"lam {bw.lam:g}",
         "",
         "| gains | RMS last period [mm] | tau_r change per step [N m] |",
         "|---|---|---|",
     ]
-    parts = replace(DEFAULT_PARTS, LayerCap(gain=c))
+    parts = replace(DEFAULT_PARTS, LayerCap(share=c))
     derived = RobustFEL(robot, dt=dt, K_D=base.K_D, Lambda=bw.lam, Gamma=base.Gamma, parts=parts)
     for label, ctrl in (("defaults", RobustFEL(robot, dt=dt)), ("budget, explicit", derived)):
         m = simulate(robot, ctrl, traj, scenario=paper_scenario()).metrics()

@@ -73,6 +73,7 @@ GAINS = "tests/test_gains.py"
 #: tests added for claims this script found unguarded
 GUARD = "tests/test_mutation_guards.py"
 STRESS = "tests/test_urdf_stress.py"
+LOOP_CONTROL = "tests/test_loop_control.py"
 ROBUST = "rfel_pin/controllers/robust.py"
 TERMS = "rfel_pin/controllers/robust_terms.py"
 LEARNING = "rfel_pin/controllers/learning.py"
@@ -341,17 +342,17 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{OPT}::test_boundary_gain_sets_the_sampled_layer",),
     ),
     M(
-        "LayerCap(gain) ignored (fixed 0.5)",
+        "LayerCap ignores the declared loop (the exact loop's budget)",
         LAYER_CAP,
-        (r"c_eff = min\(self\.gain, ",),
-        "c_eff = min(0.5, ",
-        (f"{OPT}::test_boundary_gain_sets_the_sampled_layer",),
+        (r"loop_bandwidths\(ctrl\.loop, dt\)",),
+        "loop_bandwidths(type(ctrl.loop)(), dt)",
+        (f"{LOOP_CONTROL}::test_the_layer_cap_takes_what_k_d_leaves_of_the_loops_budget",),
     ),
     M(
-        "LOOP_BUDGET 1.5 -> 3 (the K_D share no longer limits the layer)",
-        LAYER_CAP,
-        (r"^LOOP_BUDGET = 1\.5$",),
-        "LOOP_BUDGET = 3.0",
+        "the layer's budget ignores K_D's share",
+        "rfel_pin/loop.py",
+        (r"rest = self\.budget - kd_bandwidth",),
+        "rest = self.budget",
         (f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",),
     ),
     M(
@@ -486,10 +487,10 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
     ),
     M(
-        "coupling limit 30 -> 10",
+        "coupled once the fit would cut kappa to a fifth, not a half",
         "rfel_pin/controllers/defaults.py",
-        (r"^COUPLING_LIMIT = 30\.0$",),
-        "COUPLING_LIMIT = 10.0",
+        (r"return self\.coupling \* self\.bandwidth > 2\.0 \* self\.damping",),
+        "return self.coupling * self.bandwidth > 5.0 * self.damping",
         (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
     ),
     M(

@@ -195,9 +195,9 @@ def blowup_numbers(dt: float = 1e-3) -> dict[str, float]:
 
 def coupling(entries: tuple[Entry, ...], dt: float = 1e-3) -> list[str]:
     """``URDF  A  kappa`` per entry: the coupling ``A`` (``RobotScales.coupling``, the median of
-    ``lambda_max(M^-1 diag m)``) that decides RobustFEL's inertia-shaped ``K_D`` above
-    ``COUPLING_LIMIT`` (docs/math.md §9.9), and the diagonal's ``kappa`` at ``dt``."""
-    from rfel_pin.controllers.defaults import COUPLING_LIMIT, robot_scales
+    ``lambda_max(M^-1 diag m)``) that decides RobustFEL's inertia-shaped ``K_D``
+    (``RobotScales.coupled``, docs/math.md §9.9), and the diagonal's ``kappa`` at ``dt``."""
+    from rfel_pin.controllers.defaults import robot_scales
 
     lines = []
     for entry in entries:
@@ -212,7 +212,7 @@ def coupling(entries: tuple[Entry, ...], dt: float = 1e-3) -> list[str]:
         except RfelError as exc:
             lines.append(f"{name:70s} refused: {type(exc).__name__}")
             continue
-        shape = "inertia-shaped" if sc.coupling > COUPLING_LIMIT else "diagonal"
+        shape = "inertia-shaped" if sc.coupled else "diagonal"
         lines.append(f"{name:70s} A {sc.coupling:7.2f}  kappa {sc.kappa:5.1f} /s  {shape}")
     return lines
 
