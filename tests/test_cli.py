@@ -161,7 +161,9 @@ def test_simulate_ctrl_c_saves_the_partial_result(
     path = tmp_path / "partial.npz"
     code, out, err = run(capsys, "simulate", "twolink", *SHORT, "--save", str(path))
     assert code == 130
-    assert err.startswith("rfel-pin: interrupted at t = ") and "partial result saved" in err
+    # a run this short also warns that its metrics cover the whole run, not a period
+    lines = [line for line in err.splitlines() if "trajectory's period" not in line]
+    assert lines[0].startswith("rfel-pin: interrupted at t = ") and "partial result saved" in err
     assert "Traceback" not in err
     result = SimulationResult.load(path)
     assert result.status == "interrupted" and 150 < result.n_samples < 301
@@ -189,8 +191,10 @@ def test_simulate_viz_without_a_server_warns_in_one_line_and_runs_on(
     )
     assert code == 0
     assert "status      completed" in out
-    assert err.startswith("rfel-pin: warning: Meshcat live view switched off")
-    assert err.count("\n") == 1
+    lines = [line for line in err.splitlines() if "trajectory's period" not in line]
+    assert lines == [lines[0]] and lines[0].startswith(
+        "rfel-pin: warning: Meshcat live view switched off"
+    )
 
 
 # ---------------------------------------------------------------------- compare
