@@ -157,3 +157,30 @@ def test_saturation_freeze_is_the_part_that_freezes_learning(
         ctrl.step(0.0, *row)
         assert np.array_equal(ctrl.theta_hat, theta) == frozen
         assert np.array_equal(ctrl.a_hat, a_hat) == frozen
+
+
+@pytest.mark.slow
+def test_v_rises_in_sampled_time_and_halving_dt_at_least_halves_the_rise(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """Theorem 1 as stated (``parts=()``) on the ideal two-link plant with the exact rigid
+    basis, from zero weights: over 20 s the Lyapunov function (22) is not monotone in sampled
+    time (docs/math.md §9.7): its net rise from 10 s to 20 s is positive at 1 ms, and at
+    0.5 ms it is at most half of that.  The rises are printed."""
+    robot = cached_robot("twolink")
+    circle = CircleTrajectory.paper(robot)
+    rise = {}
+    for dt in (1e-3, 5e-4):
+        ctrl = RobustFEL(
+            robot, dt=dt, parts=(), basis=PinocchioBasis(robot, friction=False), theta0="zero"
+        )
+        result = simulate(
+            robot, ctrl, circle, 20.0, scenario=Scenario(torque_limit=False), lyapunov=True
+        )
+        v = result.lyapunov
+        assert np.isfinite(v).all()
+        ten = int(np.searchsorted(result.t, 10.0))
+        rise[dt] = float(v[-1] - v[ten])
+        print(f"dt = {dt * 1e3:g} ms: V(10 s) = {v[ten]:.4f}, V(20 s) = {v[-1]:.4f}")
+    assert rise[1e-3] > 0.0, rise
+    assert rise[5e-4] <= 0.5 * rise[1e-3], rise
