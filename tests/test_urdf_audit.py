@@ -219,19 +219,19 @@ def test_package_uris_follow_ros_conventions(
 
 # ---------------------------------------------------------------------------- physics
 def test_urdf_dynamics_reaches_the_plant(data_dir: Path) -> None:
-    """Scenario(urdf_dynamics=True) adds the URDF's <dynamics damping friction> (read here from
-    the file's text) to the plant's friction, and the plant's acceleration is then
-    ABA(tau - F_v v - F_c tanh(v / v_eps)); the default leaves them out."""
+    """Scenario (urdf_dynamics=True, the default) adds the URDF's <dynamics damping friction>
+    (read here from the file's text) to the plant's friction, and the plant's acceleration is
+    then ABA(tau - F_v v - F_c tanh(v / v_eps)); urdf_dynamics=False leaves them out."""
     path = data_dir / "friction_joints.urdf"
     text = path.read_text()
     damping = [float(x) for x in re.findall(r'damping="([^"]+)"', text)]
     friction = [float(x) for x in re.findall(r'friction="([^"]+)"', text)]
     robot = load_robot(path)
     assert np.allclose(robot.urdf_damping, damping) and np.allclose(robot.urdf_friction, friction)
-    plant = Scenario(urdf_dynamics=True, friction_v=0.1).plant(robot)
+    plant = Scenario(friction_v=0.1).plant(robot)
     assert np.allclose(plant.friction_v, np.add(damping, 0.1))
     assert np.allclose(plant.friction_c, friction)
-    assert not Scenario().plant(robot).friction_v.any()
+    assert not Scenario(urdf_dynamics=False).plant(robot).friction_v.any()
     q, v, tau = robot.neutral(), np.array([0.3, -0.2, 1.0]), np.array([1.0, 2.0, 0.5])
     f = plant.friction_v * v + plant.friction_c * np.tanh(v / plant.v_eps)
     assert np.allclose(plant.acceleration(q, v, tau, 0.0), robot.aba(q, v, tau - f))

@@ -184,6 +184,13 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         "paper's; off for other arms)",
     )
     p.add_argument(
+        "--urdf-dynamics",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the URDF's joint <dynamics damping friction> in the plant, on either engine "
+        "(default: on; --no-urdf-dynamics leaves them out)",
+    )
+    p.add_argument(
         "--param-error",
         type=fraction,
         default=0.0,

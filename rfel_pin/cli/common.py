@@ -98,13 +98,16 @@ class HeldStderr:
 def scenario_from_args(args: argparse.Namespace, robot: Robot) -> Scenario:
     """The scenario of the options of :func:`~rfel_pin.cli.arguments.add_scenario_options`:
     :func:`~rfel_pin.simulation.scenario.default_scenario` of ``robot`` with ``--friction``
-    / ``--disturbance``, then ``--dt``, ``--duration``, ``--param-error``, ``--payload``,
-    ``--engine`` and ``--sensing``."""
+    / ``--disturbance``, then ``--urdf-dynamics``, ``--dt``, ``--duration``,
+    ``--param-error``, ``--payload``, ``--engine`` and ``--sensing``."""
     from ..simulation.scenario import default_scenario
 
     friction = True if args.friction is None else args.friction
     sc = default_scenario(robot, friction=friction, disturbance=args.disturbance)
     name = sc.name
+    urdf_dynamics = getattr(args, "urdf_dynamics", True)
+    if not urdf_dynamics and (robot.urdf_damping.any() or robot.urdf_friction.any()):
+        name += ", without the URDF's damping and friction"
     if args.param_error:
         name += f", parameters +-{100 * args.param_error:g} %"
     if args.payload:
@@ -126,6 +129,7 @@ def scenario_from_args(args: argparse.Namespace, robot: Robot) -> Scenario:
         payload=args.payload,
         engine=args.engine,
         sensing=args.sensing,
+        urdf_dynamics=urdf_dynamics,
     )
 
 

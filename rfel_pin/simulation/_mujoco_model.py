@@ -106,8 +106,12 @@ def compile_model(
     """``(MjModel, MjData, JointMap)`` of ``robot`` from ``urdf`` (module docstring).
 
     Viscous friction is the joints' ``damping``, Coulomb friction their ``frictionloss``,
-    Pinocchio's ``armature`` theirs; URDF damping, friction and limits are not used (limits
-    only with ``joint_limits``).  Missing collision meshes are appended to ``skipped``.
+    Pinocchio's ``armature`` theirs.  What MuJoCo's parser read from the URDF's ``<dynamics
+    damping friction>`` is replaced by ``friction_v`` and ``friction_c``, which hold it when
+    the plant includes it (:attr:`Scenario.urdf_dynamics
+    <rfel_pin.simulation.Scenario.urdf_dynamics>`): both engines then integrate the same
+    coefficients.  URDF limits are not used (only with ``joint_limits``).  Missing collision
+    meshes are appended to ``skipped``.
 
     Raises:
         RobotLoadError: MuJoCo cannot compile the URDF, or its joints or kinematics are not

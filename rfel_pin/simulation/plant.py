@@ -73,6 +73,12 @@ class Plant:
     over ``substeps`` equal sub-intervals of each control period by :func:`rk4_step`, the
     torque held constant (zero-order hold) and ``d(t)`` evaluated at the RK4 stage times.
 
+    ``F_v`` and ``F_c`` are the whole friction the plant integrates: a
+    :class:`~rfel_pin.simulation.Scenario`'s plant has the URDF's declared ``<dynamics
+    damping friction>`` added to them (:attr:`Scenario.urdf_dynamics
+    <rfel_pin.simulation.Scenario.urdf_dynamics>`, on by default); a plant built here has
+    them only when they are passed (``friction_v=robot.urdf_damping``).
+
     Args:
         robot: the true arm (see :meth:`Robot.with_parameters`, :meth:`Robot.with_payload`).
         friction_v: viscous coefficients ``F_v`` [N m s/rad] (scalar or per joint, >= 0).

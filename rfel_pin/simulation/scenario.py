@@ -43,9 +43,15 @@ class Scenario:
             name of :data:`~rfel_pin.simulation.sensing.PRESETS` or a
             :class:`~rfel_pin.simulation.sensing.Sensing` (see
             :func:`~rfel_pin.simulation.sensing.sensing_devices` and docs/sensing.md).
-        urdf_dynamics: add the URDF's joint ``<dynamics damping>`` [N m s/rad] and
-            ``friction`` [N m] (``robot.urdf_damping``, ``robot.urdf_friction``) to the
-            plant's ``friction_v`` and ``friction_c``.
+        urdf_dynamics: the URDF's joint ``<dynamics damping>`` [N m s/rad] and
+            ``friction`` [N m] (``robot.urdf_damping``, ``robot.urdf_friction``) are part of
+            the plant, added to ``friction_v`` and ``friction_c`` (after their
+            ``friction_relative`` scaling) on either engine: the Pinocchio plant integrates
+            them as ``F_v qd + F_c tanh(qd / v_eps)``, MuJoCo as joint ``damping`` and
+            ``frictionloss``, as a URDF loaded into MuJoCo has them.  ``False`` leaves them
+            out on both engines (``rfel-pin ... --no-urdf-dynamics``): the plant's friction is
+            then ``friction_v`` and ``friction_c`` alone.  The controllers start their
+            friction estimates from the same values with ``theta0="urdf"``.
         engine: what integrates the plant: ``"pinocchio"`` (:class:`Plant`, RK4) or
             ``"mujoco"`` (the same URDF in MuJoCo, docs/mujoco.md).
     """
@@ -64,7 +70,7 @@ class Scenario:
     payload: float = 0.0
     torque_limit: bool = True
     sensing: Any = None
-    urdf_dynamics: bool = False
+    urdf_dynamics: bool = True
     engine: str = "pinocchio"
 
     def __post_init__(self) -> None:
@@ -266,7 +272,9 @@ def default_scenario(
     ``F_c = 1.5 N m``, ``d(t) = [2 sin 3t, cos 5t] N m``).  Any other arm gets the friction of
     :func:`robustness_scenario`, scaled to each joint's inertia, without its parameter errors
     (the model is exact unless asked otherwise), and no disturbance unless ``disturbance``:
-    then sinusoids of 2 % of the effort limits at 3 and 5 rad/s.  Both run 10 s at 1 ms.
+    then sinusoids of 2 % of the effort limits at 3 and 5 rad/s.  Both run 10 s at 1 ms, and
+    both add the URDF's declared joint damping and friction to the plant
+    (:attr:`Scenario.urdf_dynamics`; ``friction=False`` leaves those in).
 
     Args:
         robot_or_name: the arm, or a name of :func:`~rfel_pin.list_robots` or a URDF path
