@@ -48,7 +48,8 @@ almost inertia-free there; JointTrajectory.sinusoid), for any arm, one joint too
 errors are joint errors (no Cartesian target).  twolink runs the paper's plant
 (F_v = 2 N m s/rad, F_c = 1.5 N m, d(t) = [2 sin 3t, cos 5t] N m); other arms get the friction
 of robustness_scenario(), scaled to each joint, without its parameter errors, and with
---disturbance sinusoids of 2 % of their effort limits.
+--disturbance sinusoids of 2 % of their effort limits.  Every plant also has the URDF's
+declared joint <dynamics damping friction>, on either engine, unless --no-urdf-dynamics.
 """
 
 
