@@ -6,7 +6,9 @@ holds them as the joint ``damping`` and ``frictionloss`` that MuJoCo's own URDF 
 (the oracle here: the same file compiled by MuJoCo alone).  Off, both engines leave them out.
 On the iiwa of pybullet_data (0.5 N m s/rad on every joint) the joint sinusoid with that
 damping in the plant tracks, with the controller's friction estimates started at the URDF's
-(``theta0="urdf"``), within 2x of the undamped arm, on both engines.
+(``theta0="urdf"``), within 2x of the undamped arm, on both engines.  The Pinocchio plant's
+smoothed Coulomb friction has per-joint widths floored at one control period's time constant
+(``coulomb_widths``), so the xArm 7's 1 N m on its light wrist does not make the ODE stiff.
 """
 
 from __future__ import annotations
@@ -22,8 +24,11 @@ from rfel_pin import Robot
 from rfel_pin.cli import commands
 from rfel_pin.cli.common import scenario_from_args
 from rfel_pin.controllers import RobustFEL
-from rfel_pin.simulation import Scenario, robustness_scenario, simulate
-from rfel_pin.trajectories import JointTrajectory
+from rfel_pin.robot import COULOMB_SMOOTHING
+from rfel_pin.simulation import Plant, Scenario, robustness_scenario, simulate
+from rfel_pin.simulation.plant import joint_inertias
+from rfel_pin.simulation.scenario import default_scenario, paper_scenario
+from rfel_pin.trajectories import CircleTrajectory, JointTrajectory
 
 DATA = Path(__file__).parent / "data"
 
@@ -113,3 +118,41 @@ def test_the_iiwa_with_its_damping_tracks_within_twice_the_undamped_arm(
     unmodelled = _last_period_error(iiwa, engine, True, "nominal")
     assert damped <= 2.0 * undamped, (damped, undamped)
     assert unmodelled > 2.0 * undamped, (unmodelled, undamped)
+
+
+def test_the_coulomb_widths_hold_each_joints_friction_time_constant_at_one_period(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """On the xArm 7 (1 N m of URDF friction on a 1.4e-4 kg m^2 wrist) the default plant's
+    widths are max(v_eps, F_c,i dt / m_i): no joint's smoothed Coulomb loop relaxes faster than
+    1 / dt, the wrist's width is hundreds of times v_eps, and the RK4 substeps at the circle's
+    start fall from 747 to what the viscous damping needs (under 30).  MuJoCo's frictionloss
+    keeps the whole F_c (no width there).  Where F_c is small for the joint (the paper's
+    two-link arm), or without a period (a Plant built directly), the width stays v_eps."""
+    robot = cached_robot("xarm7")
+    scenario = default_scenario(robot)
+    plant = scenario.plant(robot)
+    assert isinstance(plant, Plant)
+    m = 1.0 / np.median(  # the effective inertias, from scratch
+        [np.diag(np.linalg.inv(robot.mass_matrix(q))) for q in _samples(robot)], axis=0
+    )
+    np.testing.assert_allclose(joint_inertias(robot), m, rtol=1e-12)
+    expected = np.maximum(COULOMB_SMOOTHING, plant.friction_c * scenario.dt / m)
+    np.testing.assert_allclose(plant.v_eps, expected, rtol=1e-12)
+    rate = plant.friction_c / (plant.v_eps * m)
+    assert (rate <= (1.0 + 1e-9) / scenario.dt).all(), rate
+    assert plant.v_eps[-1] > 300 * COULOMB_SMOOTHING
+    q0 = CircleTrajectory(robot).q_start
+    assert plant.auto_substeps(q0, scenario.dt) < 30
+    old = Plant(plant.robot, friction_v=plant.friction_v, friction_c=plant.friction_c)
+    assert np.all(old.v_eps == COULOMB_SMOOTHING) and old.auto_substeps(q0, scenario.dt) > 700
+    mj = scenario.plant(robot, engine="mujoco")
+    np.testing.assert_allclose(mj.mj_model.dof_frictionloss, plant.friction_c, rtol=1e-12)  # type: ignore[attr-defined]
+    twolink = cached_robot("twolink")
+    assert np.all(paper_scenario().plant(twolink).v_eps == COULOMB_SMOOTHING)  # type: ignore[attr-defined]
+
+
+def _samples(robot: Robot) -> list[np.ndarray]:
+    """The neutral configuration and the eight seeded random ones of robot_scales."""
+    rng = np.random.default_rng(0)
+    return [robot.neutral()] + [robot.random_configuration(rng) for _ in range(8)]

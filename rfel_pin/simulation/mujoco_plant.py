@@ -69,6 +69,8 @@ class MujocoPlant:
             explicit per-joint limits [N m].
         v_eps: the Pinocchio plant's Coulomb smoothing [rad/s], kept for :meth:`friction`;
             MuJoCo's frictionloss is a constraint and has no such scale.
+        period: the control period [s] of the Pinocchio plant's per-joint smoothing widths
+            (:func:`~rfel_pin.simulation.plant.coulomb_widths`), for :meth:`friction` only.
         integrator: ``"RK4"`` (default), ``"implicitfast"``, ``"implicit"`` or ``"Euler"``.
         timestep: largest MuJoCo step [s]: :meth:`auto_substeps` takes at least
             ``dt / timestep`` steps per control period; ``None``: the stability bound only.
@@ -98,6 +100,7 @@ class MujocoPlant:
         disturbance: Disturbance | None = None,
         torque_limit: Any = True,
         v_eps: float = COULOMB_SMOOTHING,
+        period: float | None = None,
         integrator: str = "RK4",
         timestep: float | None = None,
         joint_limits: bool = False,
@@ -113,6 +116,7 @@ class MujocoPlant:
             disturbance=disturbance,
             torque_limit=torque_limit,
             v_eps=v_eps,
+            period=period,
         )
         self._terms = terms
         self.robot = robot
@@ -178,8 +182,8 @@ class MujocoPlant:
         self._terms.torque_limit = value
 
     @property
-    def v_eps(self) -> float:
-        """The Pinocchio plant's Coulomb smoothing [rad/s] (:meth:`friction` only)."""
+    def v_eps(self) -> FloatArray:
+        """The Pinocchio plant's per-joint Coulomb smoothing [rad/s] (:meth:`friction` only)."""
         return self._terms.v_eps
 
     @property

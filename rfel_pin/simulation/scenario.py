@@ -47,7 +47,9 @@ class Scenario:
             ``friction`` [N m] (``robot.urdf_damping``, ``robot.urdf_friction``) are part of
             the plant, added to ``friction_v`` and ``friction_c`` (after their
             ``friction_relative`` scaling) on either engine: the Pinocchio plant integrates
-            them as ``F_v qd + F_c tanh(qd / v_eps)``, MuJoCo as joint ``damping`` and
+            them as ``F_v qd + F_c tanh(qd / v_eps_i)`` (the widths of
+            :func:`~rfel_pin.simulation.plant.coulomb_widths` at this ``dt``, which
+            :meth:`plant` passes as the period), MuJoCo as joint ``damping`` and
             ``frictionloss``, as a URDF loaded into MuJoCo has them.  ``False`` leaves them
             out on both engines (``rfel-pin ... --no-urdf-dynamics``): the plant's friction is
             then ``friction_v`` and ``friction_c`` alone.  The controllers start their
@@ -181,6 +183,7 @@ class Scenario:
             friction_c=fc,
             disturbance=d,
             torque_limit=self.torque_limit,
+            period=self.dt,
         )
 
     def devices(self, robot: Robot, seed: int = 0) -> Devices:
