@@ -24,9 +24,8 @@ from rfel_pin import Robot
 from rfel_pin.cli import commands
 from rfel_pin.cli.common import scenario_from_args
 from rfel_pin.controllers import RobustFEL
-from rfel_pin.robot import COULOMB_SMOOTHING
+from rfel_pin.robot import COULOMB_SMOOTHING, joint_inertias
 from rfel_pin.simulation import Plant, Scenario, robustness_scenario, simulate
-from rfel_pin.simulation.plant import joint_inertias
 from rfel_pin.simulation.scenario import default_scenario, paper_scenario
 from rfel_pin.trajectories import CircleTrajectory, JointTrajectory
 
@@ -156,3 +155,24 @@ def _samples(robot: Robot) -> list[np.ndarray]:
     """The neutral configuration and the eight seeded random ones of robot_scales."""
     rng = np.random.default_rng(0)
     return [robot.neutral()] + [robot.random_configuration(rng) for _ in range(8)]
+
+
+def test_the_learned_coulomb_columns_have_the_plants_widths(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """RobustFEL's default basis smooths its Coulomb columns over the widths the plant gives
+    the URDF's friction at the controller's dt: on the xArm 7 with the URDF's dynamics alone in
+    the plant, the friction columns at the URDF's [F_v; F_c] are the plant's f(w) on every
+    joint; on the two-link arm (no URDF friction) the width stays v_eps."""
+    robot = cached_robot("xarm7")
+    controller = RobustFEL(robot, dt=1e-3, theta0="urdf")
+    plant = Scenario(dt=1e-3).plant(robot)
+    assert isinstance(plant, Plant)
+    basis = controller.basis
+    np.testing.assert_allclose(basis.v_eps, plant.v_eps, rtol=1e-12)  # type: ignore[attr-defined]
+    w = np.linspace(-2.0, 2.0, robot.nv)
+    columns = basis.slotine_li(robot.neutral(), w, w, np.zeros(robot.nv))[:, -2 * robot.nv :]
+    theta = np.concatenate([robot.urdf_damping, robot.urdf_friction])
+    np.testing.assert_allclose(columns @ theta, plant.friction(w), rtol=1e-12, atol=1e-12)
+    twolink = cached_robot("twolink")
+    assert np.all(RobustFEL(twolink, dt=1e-3).basis.v_eps == COULOMB_SMOOTHING)  # type: ignore[attr-defined]

@@ -38,7 +38,9 @@ class PinocchioBasis(Basis):
     Args:
         robot: the robot whose model gives the regressor.
         friction: append the friction columns.
-        v_eps: velocity scale of the smoothed Coulomb sign [rad/s].
+        v_eps: velocity scale of the smoothed Coulomb sign [rad/s], or one per joint (the
+            default basis of a learning controller: the plant's widths for the URDF's
+            friction, :func:`~rfel_pin.robot.coulomb_widths`).
         friction_velocity: ``"reference"`` or ``"measured"`` (see above).
     """
 
@@ -47,7 +49,7 @@ class PinocchioBasis(Basis):
         robot: Robot,
         *,
         friction: bool = False,
-        v_eps: float = COULOMB_SMOOTHING,
+        v_eps: float | FloatArray = COULOMB_SMOOTHING,
         friction_velocity: str = "reference",
     ) -> None:
         if friction_velocity not in FRICTION_VELOCITIES:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..exceptions import UnknownName
-from ..robot import Robot
+from ..robot import Robot, coulomb_widths
 from .base import Basis
 from .pinocchio_basis import PinocchioBasis
 from .table1 import Table1Basis
@@ -12,7 +12,7 @@ from .table1 import Table1Basis
 BASIS_NAMES = ("pinocchio", "pinocchio-rigid", "table1", "table1-no-phi8")
 
 
-def make_basis(robot: Robot, spec: str | Basis | None = None) -> Basis:
+def make_basis(robot: Robot, spec: str | Basis | None = None, dt: float | None = None) -> Basis:
     """A basis for ``robot``.
 
     Args:
@@ -20,11 +20,16 @@ def make_basis(robot: Robot, spec: str | Basis | None = None) -> Basis:
             ``"pinocchio"`` (default: the regressor plus viscous and Coulomb friction
             columns), ``"pinocchio-rigid"`` (rigid-body columns only), ``"table1"`` (the
             paper's two-link basis) and ``"table1-no-phi8"`` (its ablation).
+        dt: the control period [s]: ``"pinocchio"``'s Coulomb columns then take the widths a
+            scenario's plant gives the URDF's declared friction at that period
+            (:func:`~rfel_pin.robot.coulomb_widths` of ``robot.urdf_friction``), so the learned
+            law is the plant's; ``None``: ``COULOMB_SMOOTHING`` on every joint.
     """
     if isinstance(spec, Basis):
         return spec
     if spec is None or spec == "pinocchio":
-        return PinocchioBasis(robot, friction=True)
+        widths = coulomb_widths(robot, robot.urdf_friction, dt)
+        return PinocchioBasis(robot, friction=True, v_eps=widths)
     if spec == "pinocchio-rigid":
         return PinocchioBasis(robot, friction=False)
     if spec == "table1":

@@ -45,7 +45,7 @@ class LearningController(Controller):
         theta0: str | Any = "nominal",
     ) -> None:
         super().__init__(robot, dt=dt, loop=loop)
-        self.basis = make_basis(robot, basis)
+        self.basis = make_basis(robot, basis, dt=self.dt)
         if self.basis.n != robot.nv:
             raise InvalidInput(
                 f"basis has {self.basis.n} rows but robot {robot.name!r} has nv={robot.nv}"

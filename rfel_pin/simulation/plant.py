@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from .. import _validation as check
 from .._validation import FloatArray
-from ..robot import COULOMB_SMOOTHING, Robot
+from ..robot import COULOMB_SMOOTHING, Robot, coulomb_widths
 from ..trajectories.base import check_time
 
 Disturbance = Callable[[float], FloatArray]
@@ -29,48 +29,6 @@ ENGINES = ("pinocchio", "mujoco")
 
 #: ``qdd(q, v, u)``: the joint acceleration [rad/s^2] at state ``(q, v)`` under the input ``u``.
 Acceleration = Callable[[FloatArray, FloatArray, Any], FloatArray]
-
-#: ``c`` of the Coulomb smoothing's floor (:func:`coulomb_widths`): each joint's smoothed
-#: Coulomb loop has a time constant of at least ``c`` control periods.  RK4 on ``v' = -v / tau``
-#: is stable for ``h / tau <= 2.785`` (its real-axis stability limit), i.e. ``c >= 0.36``; at
-#: the limit the mode does not decay (``|R| = 1``), so ``c = 1``: one RK4 step of one period
-#: then multiplies the mode by ``R(-1) = 0.375``, the exact ``exp(-1) = 0.368`` within 2 %
-#: (resolved, not only bounded), the margin :meth:`Plant.auto_substeps` keeps (``h * rate <= 1``).
-COULOMB_PERIODS = 1.0
-
-
-def joint_inertias(robot: Robot) -> FloatArray:
-    """Each joint's effective inertia [kg m^2 or kg], shape ``(nv,)``: ``1 / (M(q)^-1)_ii``,
-    the inertia a torque on joint ``i`` accelerates with the other joints free, its median over
-    the neutral configuration and eight seeded random ones (the configurations and the median
-    of :func:`~rfel_pin.controllers.defaults.robot_scales`: a special pose does not set it)."""
-    rng = np.random.default_rng(0)
-    qs = [robot.neutral()] + [robot.random_configuration(rng) for _ in range(8)]
-    return np.median([1.0 / np.diag(np.linalg.inv(robot.mass_matrix(q))) for q in qs], axis=0)
-
-
-def coulomb_widths(
-    robot: Robot, friction_c: Any, period: float | None, v_eps: float = COULOMB_SMOOTHING
-) -> FloatArray:
-    """Per-joint smoothing widths [rad/s or m/s] of ``F_c tanh(v / v_eps_i)``, shape ``(nv,)``.
-
-    ``v_eps_i = max(v_eps, c F_c,i period / m_i)`` with ``c =`` :data:`COULOMB_PERIODS` and
-    ``m_i`` the joint's effective inertia (:func:`joint_inertias`).  Near ``v = 0``
-    the smoothed Coulomb term is a viscous friction of slope ``F_c,i / v_eps_i``: joint ``i``'s
-    velocity then relaxes at the rate ``F_c,i / (v_eps_i m_i)`` [1/s].  A time constant below
-    the control period is resolved neither by a controller sampled at that period nor by RK4
-    at the substep the rest of the dynamics needs (a 1 N m friction over 0.01 rad/s on a
-    1.4e-4 kg m^2 wrist: 1.4 us, 747 substeps per millisecond), so the width is floored where
-    that time constant is ``c`` periods.  ``period=None`` (or no Coulomb friction) keeps
-    ``v_eps`` on every joint.  docs/urdf.md, "The URDF's physics", derives it.
-    """
-    n = robot.nv
-    fc = _per_joint("friction_c", friction_c, n)
-    widths = np.full(n, check.positive("v_eps", v_eps))
-    if period is None or not fc.any():
-        return widths
-    period = check.positive("period", period)
-    return np.maximum(widths, COULOMB_PERIODS * fc * period / joint_inertias(robot))
 
 
 def rk4_step(
@@ -111,7 +69,7 @@ class Plant:
     Dynamics (9), ``M(q) qdd + C(q, qd) qd + g(q) + f(qd) = tau + d(t)``, with friction
     ``f(qd) = F_v qd + F_c tanh(qd / v_eps)`` (the sign smoothed over ``v_eps`` so the ODE
     stays Lipschitz; the smoothing of the friction columns of the Pinocchio basis, widened per
-    joint when a ``period`` is given: :func:`coulomb_widths`) and
+    joint when a ``period`` is given: :func:`~rfel_pin.robot.coulomb_widths`) and
     the torque clipped at ``torque_limit`` by :meth:`saturate`.  :meth:`advance` integrates
     over ``substeps`` equal sub-intervals of each control period by :func:`rk4_step`, the
     torque held constant (zero-order hold) and ``d(t)`` evaluated at the RK4 stage times.
@@ -133,7 +91,7 @@ class Plant:
             or the floor's minimum with ``period``.
         period: the control period [s] the plant is sampled at: each joint's width is then
             floored where its smoothed Coulomb loop's time constant is one period
-            (:func:`coulomb_widths`; :meth:`Scenario.plant
+            (:func:`~rfel_pin.robot.coulomb_widths`; :meth:`Scenario.plant
             <rfel_pin.simulation.Scenario.plant>` passes its ``dt``); ``None``: ``v_eps``.
 
     Raises:
@@ -171,7 +129,7 @@ class Plant:
             check.vector("disturbance(0.0)", disturbance(0.0), n)
         self.friction_v = _per_joint("friction_v", friction_v, n)
         self.friction_c = _per_joint("friction_c", friction_c, n)
-        #: The per-joint Coulomb smoothing widths [rad/s] (:func:`coulomb_widths`), ``(nv,)``.
+        #: Per-joint Coulomb smoothing widths [rad/s], ``(nv,)``: ``robot.coulomb_widths``.
         self.v_eps = coulomb_widths(robot, self.friction_c, period, v_eps)
         self.disturbance = disturbance
         if torque_limit is True:
