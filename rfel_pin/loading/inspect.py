@@ -8,6 +8,9 @@ acceptance test of the URDF corpus (``benchmarks/urdf_corpus.py``): on the defau
 * RobustFEL, computed torque and PD under :func:`~rfel_pin.simulation.scenario.robustness_scenario`
   (+-20 % parameters, friction): RobustFEL <= 1 mm and <= half of computed torque's;
 * nothing diverged.
+
+Every plant has the URDF's declared joint damping and friction (the scenarios' default), and
+RobustFEL starts its friction estimates there (``theta0="urdf"``).
 """
 
 from __future__ import annotations
@@ -80,8 +83,10 @@ def tracking_check(robot: Robot, duration: float = 10.0, seed: int = 0) -> Track
     errors: dict[str, float] = {}
     diverged = []
     for key, (kind, scenario) in runs.items():
+        # the plant has the URDF's damping and friction: RobustFEL's estimates start there
+        controller = kind(robot, dt=dt, theta0="urdf") if kind is RobustFEL else kind(robot, dt=dt)
         result = simulate(
-            robot, kind(robot, dt=dt), traj, scenario=scenario, seed=seed, on_divergence="stop"
+            robot, controller, traj, scenario=scenario, seed=seed, on_divergence="stop"
         )
         if result.status != "completed":
             errors[key] = math.nan
