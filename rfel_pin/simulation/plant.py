@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from .. import _validation as check
 from .._validation import FloatArray
-from ..robot import COULOMB_SMOOTHING, Robot
+from ..robot import COULOMB_SMOOTHING, Robot, coulomb_widths
 from ..trajectories.base import check_time
 
 Disturbance = Callable[[float], FloatArray]
@@ -68,10 +68,17 @@ class Plant:
 
     Dynamics (9), ``M(q) qdd + C(q, qd) qd + g(q) + f(qd) = tau + d(t)``, with friction
     ``f(qd) = F_v qd + F_c tanh(qd / v_eps)`` (the sign smoothed over ``v_eps`` so the ODE
-    stays Lipschitz; the same smoothing as the friction columns of the Pinocchio basis) and
+    stays Lipschitz; the smoothing of the friction columns of the Pinocchio basis, widened per
+    joint when a ``period`` is given: :func:`~rfel_pin.robot.coulomb_widths`) and
     the torque clipped at ``torque_limit`` by :meth:`saturate`.  :meth:`advance` integrates
     over ``substeps`` equal sub-intervals of each control period by :func:`rk4_step`, the
     torque held constant (zero-order hold) and ``d(t)`` evaluated at the RK4 stage times.
+
+    ``F_v`` and ``F_c`` are the whole friction the plant integrates: a
+    :class:`~rfel_pin.simulation.Scenario`'s plant has the URDF's declared ``<dynamics
+    damping friction>`` added to them (:attr:`Scenario.urdf_dynamics
+    <rfel_pin.simulation.Scenario.urdf_dynamics>`, on by default); a plant built here has
+    them only when they are passed (``friction_v=robot.urdf_damping``).
 
     Args:
         robot: the true arm (see :meth:`Robot.with_parameters`, :meth:`Robot.with_payload`).
@@ -80,7 +87,12 @@ class Plant:
         disturbance: ``d(t)`` [N m], a callable returning an ``(nv,)`` array, or ``None``.
         torque_limit: ``True`` for the URDF effort limits, ``None``/``False`` for none, or
             explicit per-joint limits [N m].
-        v_eps: velocity scale of the Coulomb smoothing [rad/s].
+        v_eps: velocity scale of the Coulomb smoothing [rad/s]: the width on every joint,
+            or the floor's minimum with ``period``.
+        period: the control period [s] the plant is sampled at: each joint's width is then
+            floored where its smoothed Coulomb loop's time constant is one period
+            (:func:`~rfel_pin.robot.coulomb_widths`; :meth:`Scenario.plant
+            <rfel_pin.simulation.Scenario.plant>` passes its ``dt``); ``None``: ``v_eps``.
 
     Raises:
         InvalidInput: a negative friction, a non-positive torque limit, a ``disturbance``
@@ -100,6 +112,7 @@ class Plant:
         disturbance: Disturbance | None = None,
         torque_limit: Any = True,
         v_eps: float = COULOMB_SMOOTHING,
+        period: float | None = None,
     ) -> None:
         if not isinstance(robot, Robot):
             raise check.InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
@@ -116,7 +129,8 @@ class Plant:
             check.vector("disturbance(0.0)", disturbance(0.0), n)
         self.friction_v = _per_joint("friction_v", friction_v, n)
         self.friction_c = _per_joint("friction_c", friction_c, n)
-        self.v_eps = check.positive("v_eps", v_eps)
+        #: Per-joint Coulomb smoothing widths [rad/s], ``(nv,)``: ``robot.coulomb_widths``.
+        self.v_eps = coulomb_widths(robot, self.friction_c, period, v_eps)
         self.disturbance = disturbance
         if torque_limit is True:
             limit = robot.effort_limit
@@ -128,7 +142,7 @@ class Plant:
 
     def friction(self, v: FloatArray) -> FloatArray:
         """``f(v) = F_v v + F_c tanh(v / v_eps)`` [N m], shape ``(nv,)`` (the smoothed sign of
-        :func:`~rfel_pin.robot.smooth_sign`)."""
+        :func:`~rfel_pin.robot.smooth_sign`, one width per joint)."""
         return self.friction_v * v + self.friction_c * np.tanh(v / self.v_eps)
 
     def saturate(self, tau: FloatArray) -> tuple[FloatArray, bool]:
