@@ -162,11 +162,11 @@ def test_robust_fel_defaults_on_every_arm(name: str) -> None:
     """RobustFEL with defaults on each arm's default circle, plant parameters 20 % off and
     friction: no divergence, last-2 s joint RMS <= 2e-3 rad.  The plant has the URDF's
     declared damping and friction (the default), so the friction estimates start there
-    (theta0="urdf"; with "nominal" the xArm 7 and the Z1 leave 1e-2 rad)."""
+    (theta0="urdf", the default; with "nominal" the xArm 7 and the Z1 leave 1e-2 rad)."""
     robot = rp.load_robot(name)
     res = simulate(
         robot,
-        RobustFEL(robot, dt=1e-3, theta0="urdf"),
+        RobustFEL(robot, dt=1e-3),
         CircleTrajectory(robot),
         10.0,
         scenario=robustness_scenario(),

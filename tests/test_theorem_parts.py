@@ -99,7 +99,7 @@ def test_signals_stay_valid_after_later_steps(cached_robot: Callable[[str], Robo
 def test_repr_prints_the_parts_and_every_gain(cached_robot: Callable[[str], Robot]) -> None:
     ctrl = RobustFEL(cached_robot("twolink"), dt=1e-3)
     text = repr(ctrl)
-    for name in ("a0=", "theta0='nominal'", "LayerCap()", "NoiseBand(", "Phi0="):
+    for name in ("a0=", "theta0='urdf'", "LayerCap()", "NoiseBand(", "Phi0="):
         assert name in text
     assert "parts=()" in repr(RobustFEL(cached_robot("twolink"), dt=1e-3, parts=()))
 

@@ -44,7 +44,7 @@ class AdaptiveFEL(SlotineLiController):
         dt: float,
         loop: Loop | None = None,
         basis: str | Basis | None = None,
-        theta0: str | Any = "nominal",
+        theta0: str | Any = "urdf",
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,

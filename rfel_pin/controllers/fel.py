@@ -47,7 +47,7 @@ class FEL(PDTerm, LearningController):
         dt: float,
         loop: Loop | None = None,
         basis: str | Basis | None = None,
-        theta0: str | Any = "nominal",
+        theta0: str | Any = "urdf",
         K_p: Any = None,
         K_v: Any = None,
         eta: Any = None,

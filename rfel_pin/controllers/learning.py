@@ -29,10 +29,11 @@ class LearningController(Controller):
         basis: a :class:`~rfel_pin.bases.Basis` or a name of
             :data:`~rfel_pin.bases.BASIS_NAMES` (default ``"pinocchio"``: the Pinocchio
             regressor with friction columns).
-        theta0: initial weights: ``"nominal"`` (default: the URDF's inertial parameters,
-            friction zero), ``"urdf"`` (the URDF's parameters including its ``<dynamics
-            damping friction>`` as the friction estimates), ``"zero"`` (the paper's setting)
-            or an array of length ``basis.p``.
+        theta0: initial weights: ``"urdf"`` (default: the URDF's inertial parameters and
+            its ``<dynamics damping friction>`` as the friction estimates, the physics the
+            plant integrates by default on both engines), ``"nominal"`` (the inertial
+            parameters, friction zero: for a plant without the URDF's dynamics), ``"zero"``
+            (the paper's setting) or an array of length ``basis.p``.
     """
 
     def __init__(
@@ -42,7 +43,7 @@ class LearningController(Controller):
         dt: float,
         loop: Loop | None = None,
         basis: str | Basis | None = None,
-        theta0: str | Any = "nominal",
+        theta0: str | Any = "urdf",
     ) -> None:
         super().__init__(robot, dt=dt, loop=loop)
         self.basis = make_basis(robot, basis, dt=self.dt)
@@ -61,10 +62,7 @@ class LearningController(Controller):
         if isinstance(theta0, str):
             if theta0 in ("nominal", "urdf"):
                 theta = np.asarray(self.basis.nominal(), dtype=float).copy()
-                if theta0 == "nominal":
-                    # friction starts at zero: URDF <dynamics> values are often placeholders
-                    # (xarm7 declares 10 N m s/rad on every joint), and compensating friction
-                    # that is not there destabilises a light wrist
+                if theta0 == "nominal":  # friction starts at zero
                     for group in ("viscous", "coulomb"):
                         theta[list(self.basis.groups.get(group, ()))] = 0.0
                 return theta
@@ -118,7 +116,7 @@ class SlotineLiController(LearningController):
         dt: float,
         loop: Loop | None = None,
         basis: str | Basis | None = None,
-        theta0: str | Any = "nominal",
+        theta0: str | Any = "urdf",
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,

@@ -94,7 +94,7 @@ class RobustFEL(SlotineLiController):
         loop: Loop | None = None,
         parts: Iterable[Part] = DEFAULT_PARTS,
         basis: str | Basis | None = None,
-        theta0: str | Any = "nominal",
+        theta0: str | Any = "urdf",
         Lambda: Any = None,
         K_D: Any = None,
         Gamma: Any = None,

@@ -84,7 +84,7 @@ def tracking_check(robot: Robot, duration: float = 10.0, seed: int = 0) -> Track
     diverged = []
     for key, (kind, scenario) in runs.items():
         # the plant has the URDF's damping and friction: RobustFEL's estimates start there
-        controller = kind(robot, dt=dt, theta0="urdf") if kind is RobustFEL else kind(robot, dt=dt)
+        controller = kind(robot, dt=dt)
         result = simulate(
             robot, controller, traj, scenario=scenario, seed=seed, on_divergence="stop"
         )
