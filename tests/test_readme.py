@@ -67,3 +67,23 @@ def test_readme_real_time_factors_are_the_committed_run_all() -> None:
     assert quoted in readme
     sweep = median["sweep throughput, 2 workers / fastest 1 worker", "twolink"]
     assert f"the sweep's 2-worker speed-up ({sweep:.2f}x) is met" in readme
+
+
+def test_readme_first_step_figures_are_the_committed_run() -> None:
+    """The README's first-step sentence quotes benchmarks/results/first_step.md (the output of
+    bench_first_step.py): the cold first step and p99 medians of both arms, as rounded there."""
+    root = Path(__file__).resolve().parents[1]
+    readme = " ".join((root / "README.md").read_text(encoding="utf-8").split())
+    results = (root / "benchmarks/results/first_step.md").read_text(encoding="utf-8")
+    cold = {
+        m[1]: (m[2], m[3])
+        for m in re.finditer(
+            r"^\| (\w+) \| cold \| [^|]+\| ([\d.]+) \([^|]+\| [^|]+\| ([\d.]+) \(", results, re.M
+        )
+    }
+    quoted = (
+        f"the first `RobustFEL.step` after construction takes {cold['twolink'][0]} ms on the "
+        f"two-link arm and {cold['panda'][0]} ms on the Panda, and the 99th percentile of the "
+        f"first 500 steps {cold['twolink'][1]} ms and {cold['panda'][1]} ms"
+    )
+    assert quoted in readme
