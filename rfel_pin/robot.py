@@ -160,6 +160,7 @@ class Robot:
         self.ee_frame_id = _frame_index(model, ee_frame)
         self._nq, self._nv = int(model.nq), int(model.nv)
         self._q_shape, self._v_shape = (self._nq,), (self._nv,)
+        self._lower = np.tril_indices(self._nv, -1)  # below the diagonal, for mass_matrix
         self._zero_v = np.zeros(model.nv)
         # The Slotine-Li regressor's second call needs the same kinematics without gravity.
         # The regressor does not depend on the inertias, so only in-place edits of the
@@ -345,8 +346,10 @@ class Robot:
     def mass_matrix(self, q: Any) -> FloatArray:
         """Joint-space inertia matrix M(q), full and symmetric, shape ``(nv, nv)``."""
         q = check.vector("q", q, self.nq)
-        upper = pin.crba(self.model, self.data, q)
-        return np.triu(upper) + np.triu(upper, 1).T
+        M = pin.crba(self.model, self.data, q).copy()  # crba sets the upper triangle only
+        lower = self._lower
+        M[lower] = M.T[lower]
+        return M
 
     def coriolis_matrix(self, q: Any, v: Any) -> FloatArray:
         """Christoffel Coriolis/centrifugal matrix C(q, v), shape ``(nv, nv)``."""
