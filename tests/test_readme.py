@@ -21,11 +21,11 @@ def test_readme_library_example_runs(capsys) -> None:
 
 
 def test_readme_speed_figures_are_the_committed_benchmark_run() -> None:
-    """The README's speed sentence quotes benchmarks/results/before_after_issue12.md (the
+    """The README's speed sentence quotes benchmarks/results/before_after_parts.md (the
     output of bench_engine_before_after.py): each median (old, new, ratio) as rounded there."""
     root = Path(__file__).resolve().parents[1]
     readme = " ".join((root / "README.md").read_text(encoding="utf-8").split())
-    results = (root / "benchmarks/results/before_after_issue12.md").read_text(encoding="utf-8")
+    results = (root / "benchmarks/results/before_after_parts.md").read_text(encoding="utf-8")
     sim = {
         (m[1], m[2]): (float(m[3]), m[4])
         for m in re.finditer(r"^\| (\w+) \| wall \| (before|after)[^|]*\| \d+ \| \d+ \| ([\d.]+) "
@@ -38,7 +38,7 @@ def test_readme_speed_figures_are_the_committed_benchmark_run() -> None:
     }  # fmt: skip
     quoted = (
         f"`simulate` takes {sim['twolink', 'after'][0]:.0f} µs per step on the two-link paper "
-        f"scenario ({sim['twolink', 'before'][0]:.0f} µs before the rewrite, "
+        f"scenario ({sim['twolink', 'before'][0]:.0f} µs at 223d820, "
         f"{sim['twolink', 'after'][1]}) and {sim['panda', 'after'][0]:.0f} µs on the Panda "
         f"({sim['panda', 'before'][0]:.0f} µs, {sim['panda', 'after'][1]}); the public "
         f"`RobustFEL.step` {step['twolink', 'new'][0]:.0f} µs on the two-link arm "
