@@ -109,7 +109,7 @@ EXACT = Sensing(name="exact", driver_velocity=True, estimator="driver")
 #: The named presets (docs/sensing.md gives the sources of each value).
 PRESETS: dict[str, Sensing] = {
     "exact": EXACT,
-    # issue 14's loop: 16-bit encoders, backward difference through 100 Hz, torque 1 period late
+    # a common host loop: 16-bit encoders, backward difference through 100 Hz, torque 1 period late
     "encoder16": Sensing(name="encoder16", dt=1e-3, counts_per_revolution=2**16, torque_delay=1),
     # a torque-controlled 7-DOF arm at 1 kHz (Franka's FCI): the state of period k is
     # answered in time for period k + 1, libfranka low-passes the commanded torque at 100 Hz
