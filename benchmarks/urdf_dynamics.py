@@ -119,7 +119,8 @@ def speed_table(before: float) -> list[str]:
         result, wall = timed(robot, circle, scenario.duration, scenario, "nominal")
         old = unfloored(plant)
         old_steps = old.auto_substeps(circle.q_start, scenario.dt)
-        if old_steps == result.meta["substeps"] and np.array_equal(old.v_eps, plant.v_eps):
+        widths: Any = getattr(plant, "v_eps", None)  # the Pinocchio plant's Coulomb widths
+        if old_steps == result.meta["substeps"] and np.array_equal(old.v_eps, widths):
             old_wall = "same plant"
         else:
             span = min(before, scenario.duration)
@@ -164,6 +165,7 @@ def engines_table() -> list[str]:
 def iiwa_table() -> list[str]:
     robot = iiwa()
     trajectory = JointTrajectory.sinusoid(robot)
+    assert trajectory.period is not None  # a sinusoid has a period
     duration = 2 * trajectory.period
     lines = [
         f"## 1. iiwa joint sinusoid, RMS joint error over the second period [rad] "
@@ -208,7 +210,8 @@ def arms_table(periods: int | None) -> list[str]:
         for damped in (True, False):
             for theta0 in THETA0:
                 scenario = base.with_(urdf_dynamics=damped)
-                duration = base.duration if periods is None else periods * circle.period
+                period = circle.period or base.duration
+                duration = base.duration if periods is None else periods * period
                 status, m, substeps, wall = run(robot, circle, duration, scenario, theta0)
                 plant = "with URDF dynamics (new default)" if damped else "without (old default)"
                 lines.append(

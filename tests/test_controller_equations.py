@@ -30,7 +30,7 @@ from rfel_pin.controllers.parts import (
     WeightLeak,
     replace,
 )
-from rfel_pin.robot import smooth_sign
+from rfel_pin.friction import smooth_sign
 
 
 def _inputs(robot: Robot, steps: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:

@@ -15,7 +15,7 @@ import pytest
 
 from rfel_pin import Robot, list_robots
 from rfel_pin.exceptions import FrameNotFound, InvalidInput, NonFiniteInput, RfelError, ShapeError
-from rfel_pin.robot import COULOMB_SMOOTHING, smooth_sign
+from rfel_pin.friction import COULOMB_SMOOTHING, smooth_sign
 
 ROBOTS = [*list_robots(), "mixed_joints.urdf", "friction_joints.urdf"]
 N_STATES = 20

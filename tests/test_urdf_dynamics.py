@@ -24,7 +24,7 @@ from rfel_pin import Robot
 from rfel_pin.cli import commands
 from rfel_pin.cli.common import scenario_from_args
 from rfel_pin.controllers import RobustFEL
-from rfel_pin.robot import COULOMB_SMOOTHING, joint_inertias
+from rfel_pin.friction import COULOMB_SMOOTHING, joint_inertias
 from rfel_pin.simulation import Plant, Scenario, robustness_scenario, simulate
 from rfel_pin.simulation.scenario import default_scenario, paper_scenario
 from rfel_pin.trajectories import CircleTrajectory, JointTrajectory

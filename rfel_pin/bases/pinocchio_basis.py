@@ -7,13 +7,13 @@ import pinocchio as pin
 
 from .._validation import FloatArray
 from ..exceptions import InvalidInput
-from ..robot import (
+from ..friction import (
     COULOMB_SMOOTHING,
     FRICTION_VELOCITIES,
-    Robot,
     friction_columns,
     friction_velocity_of,
 )
+from ..robot import Robot
 from .base import Basis
 
 
@@ -40,7 +40,7 @@ class PinocchioBasis(Basis):
         friction: append the friction columns.
         v_eps: velocity scale of the smoothed Coulomb sign [rad/s], or one per joint (the
             default basis of a learning controller: the plant's widths for the URDF's
-            friction, :func:`~rfel_pin.robot.coulomb_widths`).
+            friction, :func:`~rfel_pin.friction.coulomb_widths`).
         friction_velocity: ``"reference"`` or ``"measured"`` (see above).
     """
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from ..exceptions import UnknownName
-from ..robot import Robot, coulomb_widths
+from ..friction import coulomb_widths
+from ..robot import Robot
 from .base import Basis
 from .pinocchio_basis import PinocchioBasis
 from .table1 import Table1Basis
@@ -22,7 +23,7 @@ def make_basis(robot: Robot, spec: str | Basis | None = None, dt: float | None =
             paper's two-link basis) and ``"table1-no-phi8"`` (its ablation).
         dt: the control period [s]: ``"pinocchio"``'s Coulomb columns then take the widths a
             scenario's plant gives the URDF's declared friction at that period
-            (:func:`~rfel_pin.robot.coulomb_widths` of ``robot.urdf_friction``), so the learned
+            (:func:`~rfel_pin.friction.coulomb_widths` of ``robot.urdf_friction``), so the learned
             law is the plant's; ``None``: ``COULOMB_SMOOTHING`` on every joint.
     """
     if isinstance(spec, Basis):

@@ -31,7 +31,8 @@ import numpy as np
 from .. import _validation as check
 from .._validation import FloatArray
 from ..exceptions import InvalidInput, MissingDependency
-from ..robot import COULOMB_SMOOTHING, Robot
+from ..friction import COULOMB_SMOOTHING
+from ..robot import Robot
 from .plant import Disturbance, Plant, checked_advance
 
 try:
@@ -70,7 +71,7 @@ class MujocoPlant:
         v_eps: the Pinocchio plant's Coulomb smoothing [rad/s], kept for :meth:`friction`;
             MuJoCo's frictionloss is a constraint and has no such scale.
         period: the control period [s] of the Pinocchio plant's per-joint smoothing widths
-            (:func:`~rfel_pin.robot.coulomb_widths`), for :meth:`friction` only.
+            (:func:`~rfel_pin.friction.coulomb_widths`), for :meth:`friction` only.
         integrator: ``"RK4"`` (default), ``"implicitfast"``, ``"implicit"`` or ``"Euler"``.
         timestep: largest MuJoCo step [s]: :meth:`auto_substeps` takes at least
             ``dt / timestep`` steps per control period; ``None``: the stability bound only.

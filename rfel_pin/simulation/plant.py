@@ -17,7 +17,8 @@ import pinocchio as pin
 
 from .. import _validation as check
 from .._validation import FloatArray
-from ..robot import COULOMB_SMOOTHING, Robot, coulomb_widths
+from ..friction import COULOMB_SMOOTHING, coulomb_widths
+from ..robot import Robot
 from ..trajectories.base import check_time
 
 Disturbance = Callable[[float], FloatArray]
@@ -69,7 +70,7 @@ class Plant:
     Dynamics (9), ``M(q) qdd + C(q, qd) qd + g(q) + f(qd) = tau + d(t)``, with friction
     ``f(qd) = F_v qd + F_c tanh(qd / v_eps)`` (the sign smoothed over ``v_eps`` so the ODE
     stays Lipschitz; the smoothing of the friction columns of the Pinocchio basis, widened per
-    joint when a ``period`` is given: :func:`~rfel_pin.robot.coulomb_widths`) and
+    joint when a ``period`` is given: :func:`~rfel_pin.friction.coulomb_widths`) and
     the torque clipped at ``torque_limit`` by :meth:`saturate`.  :meth:`advance` integrates
     over ``substeps`` equal sub-intervals of each control period by :func:`rk4_step`, the
     torque held constant (zero-order hold) and ``d(t)`` evaluated at the RK4 stage times.
@@ -91,7 +92,7 @@ class Plant:
             or the floor's minimum with ``period``.
         period: the control period [s] the plant is sampled at: each joint's width is then
             floored where its smoothed Coulomb loop's time constant is one period
-            (:func:`~rfel_pin.robot.coulomb_widths`; :meth:`Scenario.plant
+            (:func:`~rfel_pin.friction.coulomb_widths`; :meth:`Scenario.plant
             <rfel_pin.simulation.Scenario.plant>` passes its ``dt``); ``None``: ``v_eps``.
 
     Raises:
@@ -142,7 +143,7 @@ class Plant:
 
     def friction(self, v: FloatArray) -> FloatArray:
         """``f(v) = F_v v + F_c tanh(v / v_eps)`` [N m], shape ``(nv,)`` (the smoothed sign of
-        :func:`~rfel_pin.robot.smooth_sign`, one width per joint)."""
+        :func:`~rfel_pin.friction.smooth_sign`, one width per joint)."""
         return self.friction_v * v + self.friction_c * np.tanh(v / self.v_eps)
 
     def saturate(self, tau: FloatArray) -> tuple[FloatArray, bool]:

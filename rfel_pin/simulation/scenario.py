@@ -48,7 +48,7 @@ class Scenario:
             the plant, added to ``friction_v`` and ``friction_c`` (after their
             ``friction_relative`` scaling) on either engine: the Pinocchio plant integrates
             them as ``F_v qd + F_c tanh(qd / v_eps_i)`` (the widths of
-            :func:`~rfel_pin.robot.coulomb_widths` at this ``dt``, which
+            :func:`~rfel_pin.friction.coulomb_widths` at this ``dt``, which
             :meth:`plant` passes as the period), MuJoCo as joint ``damping`` and
             ``frictionloss``, as a URDF loaded into MuJoCo has them.  ``False`` leaves them
             out on both engines (``rfel-pin ... --no-urdf-dynamics``): the plant's friction is
