@@ -231,13 +231,14 @@ def test_theta0_zero_and_nominal(twolink: rp.Robot) -> None:
 def test_theta0_urdf_starts_friction_at_the_urdf_dynamics(
     cached_robot: Callable[[str], rp.Robot],
 ) -> None:
-    """theta0='urdf' takes <dynamics damping friction> as the friction estimates; 'nominal'
-    keeps the same inertial parameters with the friction estimates at zero."""
+    """theta0='urdf' (the default) takes <dynamics damping friction> as the friction
+    estimates; 'nominal' keeps the same inertial parameters with the friction estimates at
+    zero."""
     robot = cached_robot("friction_joints.urdf")
     damping, friction = robot.model.damping.copy(), robot.model.friction.copy()
     assert damping.any() and friction.any()
-    urdf = RobustFEL(robot, dt=1e-3, theta0="urdf").theta_hat
-    nominal = RobustFEL(robot, dt=1e-3).theta_hat
+    urdf = RobustFEL(robot, dt=1e-3).theta_hat
+    nominal = RobustFEL(robot, dt=1e-3, theta0="nominal").theta_hat
     n_rb, n = 10 * robot.n_bodies, robot.nv
     np.testing.assert_array_equal(urdf[n_rb : n_rb + n], damping)
     np.testing.assert_array_equal(urdf[n_rb + n :], friction)

@@ -240,7 +240,7 @@ def test_mujoco_is_built_with_the_plants_arguments(
     assert isinstance(engine, FakeMujocoPlant)
     robot, kwargs = built[0]
     assert robot is reference.robot  # type: ignore[attr-defined]
-    assert set(kwargs) == {"friction_v", "friction_c", "disturbance", "torque_limit"}
+    assert set(kwargs) == {"friction_v", "friction_c", "disturbance", "torque_limit", "period"}
     assert np.array_equal(kwargs["friction_c"], reference.friction_c)  # type: ignore[attr-defined]
     circle = CircleTrajectory.paper(twolink)
     result = simulate(twolink, PD(twolink, dt=DT), circle, 0.01, scenario=scenario, engine="mujoco")
