@@ -4,7 +4,7 @@
 code: 0 loaded, 2 refused with the typed error's message).  :func:`tracking_check` is the
 acceptance test of the URDF corpus (``benchmarks/urdf_corpus.py``): on the default circle,
 
-* RobustFEL on the nominal plant: last-period Cartesian RMS <= 0.5 mm;
+* RobustFEL on the nominal plant: last-period Cartesian RMS at most half a millimetre;
 * RobustFEL, computed torque and PD under :func:`~rfel_pin.simulation.scenario.robustness_scenario`
   (+-20 % parameters, friction): RobustFEL <= 1 mm and <= half of computed torque's;
 * nothing diverged.

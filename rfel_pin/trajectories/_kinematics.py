@@ -42,6 +42,12 @@ def is_prismatic(joint: Any) -> bool:
     return name in ("JointModelPX", "JointModelPY", "JointModelPZ") or "Prismatic" in name
 
 
+def rate_unit(robot: Robot, dof: int) -> str:
+    """The unit of the velocity of degree of freedom ``dof``: ``"m/s"`` or ``"rad/s"``."""
+    joint = next(j for j in robot.model.joints[1:] if j.idx_v == dof)
+    return "m/s" if is_prismatic(joint) else "rad/s"
+
+
 def _solve(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
     """The solution ``x`` of ``matrix @ x = rhs``; where ``matrix`` is singular or not square,
     the least-squares solution of minimum norm (so an iteration at a singular configuration

@@ -42,7 +42,7 @@ from .._validation import FloatArray
 from ..exceptions import UnreachableTrajectory
 from ..robot import Robot
 from ._fourier import FourierSeries
-from ._kinematics import JOINT_OPTION, ArmKinematics, configuration, is_prismatic
+from ._kinematics import JOINT_OPTION, ArmKinematics, configuration, rate_unit
 from .base import Trajectory, TrajectorySample, check_time, check_times
 from .plane import center_of, normal_of, plane_axes
 
@@ -427,7 +427,7 @@ class CircleTrajectory(Trajectory):
             shortest = T * float(np.max(speed[over] / vlim[over]))
             raise UnreachableTrajectory(
                 f"period {T:g} s is too short for {robot.name!r}: joint "
-                f"{robot.joint_names[i]!r} would move at {speed[i]:.4g} {_rate_unit(robot, i)}, "
+                f"{robot.joint_names[i]!r} would move at {speed[i]:.4g} {rate_unit(robot, i)}, "
                 f"above its URDF velocity limit {vlim[i]:.4g}; use period >= {shortest:.3g} s"
             )
         return T
@@ -494,8 +494,3 @@ class CircleTrajectory(Trajectory):
             f"radius={self.radius:.4g}, period={self.period:.4g}, normal={_fmt(self.normal)}, "
             f"harmonics={self.harmonics})"
         )
-
-
-def _rate_unit(robot: Robot, dof: int) -> str:
-    joint = next(j for j in robot.model.joints[1:] if j.idx_v == dof)
-    return "m/s" if is_prismatic(joint) else "rad/s"
