@@ -7,16 +7,18 @@ import math
 import numpy as np
 import pytest
 
-from rfel_pin.controllers.robust_terms import bound_estimate, bound_regressor, robust_term
+from rfel_pin.controllers.robust_terms import bound_regressor, robust_term
 
 
 def test_bound_estimate_is_the_quadratic_of_eq_15() -> None:
-    """rho_hat = a0 + a1 ||ebar|| + a2 ||ebar||^2 for seeded a_hat and norms."""
+    """Y_rho^T a_hat = a0 + a1 ||ebar|| + a2 ||ebar||^2 for seeded a_hat and norms (the
+    product RobustFEL.update forms, tested on the controller in test_laws.py)."""
     rng = np.random.default_rng(0)
     for _ in range(20):
         a = rng.uniform(0.0, 5.0, 3)
         x = float(rng.uniform(0.0, 3.0))
-        assert bound_estimate(a, x) == pytest.approx(a[0] + a[1] * x + a[2] * x * x, rel=1e-14)
+        rho = float(bound_regressor(x) @ a)
+        assert rho == pytest.approx(a[0] + a[1] * x + a[2] * x * x, rel=1e-14)
         np.testing.assert_array_equal(bound_regressor(x), [1.0, x, x * x])
 
 

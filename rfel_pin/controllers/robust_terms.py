@@ -1,6 +1,7 @@
-"""The pure terms of :class:`~rfel_pin.controllers.RobustFEL`: the bound estimate (15), the
-robust term (19) in the ``P``-weighted norm; each tested alone in
-``tests/test_robust_terms.py``."""
+"""The pure terms of :class:`~rfel_pin.controllers.RobustFEL`: the regressor of the bound
+estimate (15) and the robust term (19) in the ``P``-weighted norm; each tested alone in
+``tests/test_robust_terms.py``.  The estimate itself, ``rho_hat = Y_rho^T a_hat``, is formed
+in ``RobustFEL.update``, which needs ``Y_rho`` again for the bound's law (21)."""
 
 from __future__ import annotations
 
@@ -10,13 +11,9 @@ from .._validation import FloatArray
 
 
 def bound_regressor(e_bar_norm: float) -> FloatArray:
-    """``Y_rho = [1, ||ebar||, ||ebar||^2]`` of (15), shape ``(3,)``."""
+    """``Y_rho = [1, ||ebar||, ||ebar||^2]`` of (15), shape ``(3,)``: ``rho_hat = Y_rho^T a_hat
+    = a0 + a1 ||ebar|| + a2 ||ebar||^2`` [N m]."""
     return np.array([1.0, e_bar_norm, e_bar_norm * e_bar_norm])
-
-
-def bound_estimate(a_hat: FloatArray, e_bar_norm: float) -> float:
-    """(15): ``rho_hat = a0 + a1 ||ebar|| + a2 ||ebar||^2 = Y_rho^T a_hat`` [N m]."""
-    return float(bound_regressor(e_bar_norm) @ a_hat)
 
 
 def robust_term(rho_hat: float, P_s: FloatArray, s_norm: float, Phi: float) -> FloatArray:
