@@ -89,6 +89,7 @@ FITTED = f"{PARTS}/fitted_damping.py"
 NORM = f"{PARTS}/weighted_norm.py"
 DESIRED = f"{PARTS}/desired_regressor.py"
 ROBOT = "rfel_pin/robot.py"
+FRICTION = "rfel_pin/friction.py"
 CLI = "rfel_pin/cli"
 
 
@@ -187,21 +188,21 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     M(
         "Coulomb friction column unsmoothed (tanh -> identity)",
-        ROBOT,
+        FRICTION,
         (r"out\[rows, rows \+ n\] = smooth_sign\(w, v_eps\)",),
         "out[rows, rows + n] = w",
         (CE_RFEL,),
     ),
     M(
         "viscous friction column sign flipped",
-        ROBOT,
+        FRICTION,
         (r"out\[rows, rows\] = w  # diag\(w\)",),
         "out[rows, rows] = -w",
         (CE_RFEL,),
     ),
     M(
         "friction columns at the measured v instead of v_r",
-        ROBOT,
+        FRICTION,
         (r'if name == "reference":\n        return v_r',),
         'if name == "reference":\n        return v',
         (CE_AFEL,),
@@ -471,8 +472,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "LayerCap.derive keeps K_D's share of the first K_D",
         LAYER_CAP,
-        (r"share = sampled_gain\(self\.M_start, ctrl\.K_D, ctrl\.dt\)",),
-        "share = self.__dict__.setdefault('_share', sampled_gain(self.M_start, ctrl.K_D, ctrl.dt))",
+        (r"k_D = sampled_gain\(self\.M_start, ctrl\.K_D, dt\) / dt",),
+        "k_D = self.__dict__.setdefault('_k_D', sampled_gain(self.M_start, ctrl.K_D, dt) / dt)",
         (
             CE_GAINS,
             f"{GUARD}::test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget",
@@ -811,6 +812,8 @@ def main(argv: list[str] | None = None) -> int:
         help="skip the check that the targeted tests pass on the unmutated tree",
     )
     args = parser.parse_args(argv)
+    command = " ".join(["benchmarks/mutation.py", *(sys.argv[1:] if argv is None else argv)])
+    started = time.perf_counter()
     chosen = [m for m in MUTANTS if args.k is None or args.k.lower() in m.name.lower()]
     if args.list:
         for m in chosen:
@@ -834,11 +837,13 @@ def main(argv: list[str] | None = None) -> int:
         f"{counts['skipped']} skipped (pattern gone), "
         f"{len(outcomes) - sum(counts.values())} errors"
     )
+    minutes = (time.perf_counter() - started) / 60.0
     print(text + "\n\n" + summary)
     if args.out is not None:
         args.out.write_text(
-            "# Mutation testing\n\nWritten by `benchmarks/mutation.py --out "
-            f"{args.out.as_posix()}`.\n\n{text}\n\n{summary}\n"
+            f"# Mutation testing\n\nWritten by `{command}` on "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, in {minutes:.1f} min "
+            f"(the baseline included).\n\n{summary}.\n\n{text}\n"
         )
     return 0 if counts["survived"] == 0 and len(outcomes) == sum(counts.values()) else 1
 
