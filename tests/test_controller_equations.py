@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rfel_pin import Robot
+from rfel_pin import Loop, Robot
 from rfel_pin.bases import PinocchioBasis
 from rfel_pin.controllers import AdaptiveFEL, RobustFEL
 from rfel_pin.controllers.parts import (
@@ -187,6 +187,7 @@ def test_full_matrix_gains_equal_the_equations(cached_robot: Callable[[str], Rob
     ctrl = RobustFEL(
         robot,
         dt=1e-3,
+        loop=Loop.exact(),
         basis=basis,
         Lambda=spd(20.0, n),
         K_D=spd(5.0, n),
@@ -209,7 +210,7 @@ def test_gains_changed_between_steps_take_effect(cached_robot: Callable[[str], R
     """Assigning Lambda, K_D, P, Gamma, dt, alpha or the basis's v_eps between
     steps takes effect: the torques follow the equations with the new values."""
     robot = cached_robot("panda")
-    ctrl = RobustFEL(robot, dt=1e-3)
+    ctrl = RobustFEL(robot, dt=1e-3, loop=Loop.exact())
     lam, kd, gamma = ctrl.Lambda.copy(), ctrl.K_D.copy(), float(ctrl.Gamma)
     edits = {
         10: lambda c: setattr(c, "K_D", 2.0 * kd),
@@ -238,7 +239,7 @@ def test_copies_step_like_the_original(
     the original's signals (it has its own arrays and Pinocchio data)."""
     robot = cached_robot(name)
     rows = _inputs(robot, 60)
-    ctrl = RobustFEL(robot, dt=1e-3)
+    ctrl = RobustFEL(robot, dt=1e-3, loop=Loop.exact())
     for k, row in enumerate(rows[:30]):
         ctrl.step(k * 1e-3, *row)
     twin = copy.deepcopy(ctrl) if how == "deepcopy" else pickle.loads(pickle.dumps(ctrl))

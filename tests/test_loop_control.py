@@ -65,19 +65,23 @@ def test_a_declared_delay_holds_where_the_exact_loop_chatters_and_is_named(
     """The Panda with its torque four periods late and a 100 Hz velocity filter: RobustFEL
     sized for the exact loop chatters (its torque moves over ten times as much per step) and
     warns, naming the delay and ``loop=``; declared, it warns not, tracks at or below computed
-    torque's error / 3 (computed torque on the same loop) and moves its torque less."""
+    torque's error / 3 (computed torque on the same loop) and moves its torque less; so does
+    it undeclared, on the conservative ``Loop.assumed(dt)``."""
     robot = cached_robot("panda")
     loop = Loop(torque_delay=4 * DT, velocity_lag=_filter_lag(100.0))
     with pytest.warns(LoopWarning, match=r"torque delay.*loop=") as caught:
-        exact = _user_loop(robot, RobustFEL(robot, dt=DT), 4, 100.0, 2.0)
+        exact = _user_loop(robot, RobustFEL(robot, dt=DT, loop=Loop.exact()), 4, 100.0, 2.0)
     assert caught
     with warnings.catch_warnings():
         warnings.simplefilter("error", LoopWarning)
         declared = _user_loop(robot, RobustFEL(robot, dt=DT, loop=loop), 4, 100.0, 2.0)
+        undeclared = _user_loop(robot, RobustFEL(robot, dt=DT), 4, 100.0, 2.0)  # assumed
     ct = _user_loop(robot, ComputedTorque(robot, dt=DT, loop=loop), 4, 100.0, 2.0)
     assert not exact["diverged"] and not declared["diverged"] and not ct["diverged"]
     assert declared["rms"] <= ct["rms"] / 3, (declared, ct)
     assert exact["tv"] > 5 * declared["tv"], (exact, declared)
+    assert not undeclared["diverged"] and undeclared["rms"] <= ct["rms"] / 3, (undeclared, ct)
+    assert exact["tv"] > 5 * undeclared["tv"], (exact, undeclared)
 
 
 def test_the_loop_sets_the_bandwidths(cached_robot: Callable[[str], Robot]) -> None:

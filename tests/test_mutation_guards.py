@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rfel_pin import Robot, load_robot
+from rfel_pin import Loop, Robot, load_robot
 from rfel_pin.controllers import RobustFEL
 from rfel_pin.controllers.parts import LayerCap
 from rfel_pin.controllers.robust_terms import robust_term
@@ -53,7 +53,9 @@ def test_boundary_cap_leaves_the_layer_what_k_d_leaves_of_the_loop_budget(
     q0 = pin.neutral(robot.model) + 0.3
     m = _mass(robot, q0)
     k_d = (1.2 / dt) * m
-    ctrl = RobustFEL(robot, dt=dt, parts=(LayerCap(),), K_D=k_d if when == "built" else None)
+    ctrl = RobustFEL(
+        robot, dt=dt, loop=Loop.exact(), parts=(LayerCap(),), K_D=k_d if when == "built" else None
+    )
     zero = np.zeros(robot.nv)
     ctrl.step(0.0, q0, zero, q0, zero, zero)
     if when == "assigned":

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rfel_pin import Robot
+from rfel_pin import Loop, Robot
 from rfel_pin.controllers import PD, RobustFEL
 from rfel_pin.exceptions import SimulationDiverged
 from rfel_pin.simulation import Plant, Scenario, paper_scenario, robustness_scenario, simulate
@@ -162,9 +162,9 @@ def test_simulate_records_what_the_plain_loop_computes(
 ) -> None:
     """simulate() equals the plain loop sample by sample to 1e-12 (RobustFEL, every k-th step)."""
     robot, trajectory, plant, duration, q0 = scenario_case(cached_robot, case)
-    plain, failure = plain_run(
+    plain, failure = plain_run(  # simulate declares its exact devices' loop: so does this one
         robot,
-        RobustFEL(robot, dt=DT),
+        RobustFEL(robot, dt=DT, loop=Loop.exact()),
         trajectory,
         duration,
         plant,
@@ -197,8 +197,9 @@ def test_divergence_is_reported_at_the_plain_loops_step(
     trajectory = PerStep(CircleTrajectory(panda))
     plant = Scenario(torque_limit=False).plant(panda, 0)
     plain, failure = plain_run(
-        panda, PD(panda, dt=DT, K_v=30.0), trajectory, 1.0, plant, record_every=record_every
-    )
+        panda, PD(panda, dt=DT, loop=Loop.exact(), K_v=30.0), trajectory, 1.0, plant,
+        record_every=record_every,
+    )  # fmt: skip
     assert failure is not None
     step, quantity, joint = failure
     with pytest.raises(SimulationDiverged) as info:
@@ -229,7 +230,9 @@ def test_divergence_on_an_unrecorded_step_is_caught_there(
 
     trajectory = Kick(inner)
     plant = Plant(robot, torque_limit=None)
-    plain, failure = plain_run(robot, PD(robot, dt=DT), trajectory, 0.1, plant, record_every=5)
+    plain, failure = plain_run(
+        robot, PD(robot, dt=DT, loop=Loop.exact()), trajectory, 0.1, plant, record_every=5
+    )
     assert failure is not None and failure[0] == 33 and failure[1] == "tau"
     result = simulate(
         robot,

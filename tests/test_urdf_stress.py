@@ -16,7 +16,15 @@ import numpy as np
 import pytest
 import urdf_models as um
 
-from rfel_pin import CircleTrajectory, ComputedTorque, RobustFEL, Scenario, load_robot, simulate
+from rfel_pin import (
+    CircleTrajectory,
+    ComputedTorque,
+    Loop,
+    RobustFEL,
+    Scenario,
+    load_robot,
+    simulate,
+)
 from rfel_pin.controllers.defaults import robot_scales, sampled_gain
 from rfel_pin.controllers.parts import DEFAULT_PARTS, DesiredRegressor, HybridDamping, without
 from rfel_pin.exceptions import ModelWarning, RfelError, UnreachableTrajectory
@@ -159,10 +167,12 @@ def test_default_damping_takes_the_inertia_shape_on_a_coupled_chain(tmp_path: Pa
     traj = CircleTrajectory(robot)
     q0, v0 = traj.q_start, np.zeros(robot.nv)
     q_d, v_d, a_d = traj.sample(0.0)
-    ctrl = RobustFEL(robot, dt=1e-3)
+    ctrl = RobustFEL(robot, dt=1e-3, loop=Loop.exact())  # robot_scales' loop
     kappa = robot_scales(robot, 1e-3).kappa
     assert kappa < 3.0
-    assert ctrl.Gamma == pytest.approx(AdaptiveFEL(robot, dt=1e-3).Gamma * (60 / kappa) ** 2)
+    assert ctrl.Gamma == pytest.approx(
+        AdaptiveFEL(robot, dt=1e-3, loop=Loop.exact()).Gamma * (60 / kappa) ** 2
+    )
     unfitted = ctrl.K_D.copy()
     ctrl.step(0.0, q0, v0, q_d, v_d, a_d)
     np.testing.assert_allclose(ctrl.K_D, 60.0 * _crba(robot, q0), rtol=1e-9)
@@ -219,7 +229,7 @@ def test_default_diagonal_damping_is_lowered_to_the_budget_at_the_start_pose(
     traj = CircleTrajectory(robot)
     q0, v0 = traj.q_start, np.zeros(robot.nv)
     q_d, v_d, a_d = traj.sample(0.0)
-    ctrl = RobustFEL(robot, dt=1e-3)
+    ctrl = RobustFEL(robot, dt=1e-3, loop=Loop.exact())  # KD_BUDGET is the exact loop's
     ctrl.scales = dataclasses.replace(ctrl.scales, coupling=1.0)
     assert not ctrl.scales.coupled
     unfitted = ctrl.K_D.copy()

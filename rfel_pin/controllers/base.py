@@ -19,6 +19,7 @@ Errors follow docs/math.md §2: ``e = q_d (-) q``
 
 from __future__ import annotations
 
+import inspect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
@@ -32,7 +33,7 @@ from .._validation import FloatArray
 from ..exceptions import ControllerDiverged
 from ..loop import Loop
 from ..robot import Robot
-from .gains import Gain
+from .gains import Gain, gain_values, same_value
 
 
 class PDTerm:
@@ -102,8 +103,11 @@ class Controller(ABC):
         robot: the controller's model of the arm (its nominal model).
         dt: control period [s] (> 0); the learning laws integrate over it.
         loop: the delays of the loop the controller runs in (:class:`~rfel_pin.loop.Loop`);
-            the default gains are sized within its budget (docs/math.md §10).  Default: the
-            exact loop (no delay besides the zero-order hold).  Fixed at construction.
+            the default gains are sized within its budget (docs/math.md §10).  Without it the
+            loop is undeclared: the gains are sized for the conservative
+            :meth:`Loop.assumed <rfel_pin.loop.Loop.assumed>` (two periods of torque delay and
+            a 50 Hz velocity filter's lag) until :meth:`declare_loop` is called, which
+            :func:`~rfel_pin.simulation.simulate` does with its devices' loop.
 
     Subclasses implement :meth:`update` (one period on checked inputs, returning its
     :class:`Signals`) and, when they learn, :meth:`reset`.
@@ -128,6 +132,13 @@ class Controller(ABC):
     #: The boundary layer's width (19), for the controllers that have one [N m rad/s].
     Phi: float = 0.0
 
+    _arguments: tuple[tuple[Any, ...], dict[str, Any]]
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> Controller:
+        self = super().__new__(cls)
+        self._arguments = (args, kwargs)  # the constructor's arguments, for declare_loop
+        return self
+
     def __init__(self, robot: Robot, *, dt: float, loop: Loop | None = None) -> None:
         if not isinstance(robot, Robot):
             raise check.InvalidInput(f"robot must be an rfel_pin.Robot; got {type(robot).__name__}")
@@ -135,7 +146,9 @@ class Controller(ABC):
             raise check.InvalidInput(f"loop must be an rfel_pin.Loop or None; got {loop!r}")
         self.robot = robot
         self.dt = dt
-        self._loop = Loop.exact() if loop is None else loop
+        #: Whether the loop was declared (``loop=`` or :meth:`declare_loop`), not assumed.
+        self.loop_declared = loop is not None
+        self._loop = Loop.assumed(self.dt) if loop is None else loop
         self.model = robot.model
         self.data = robot.model.createData()  # own workspace, independent of robot.data
         self._zeros = np.zeros(robot.nv)  # the signal of a term a controller does not have
@@ -152,6 +165,7 @@ class Controller(ABC):
         """Called at the end of the most derived ``__init__``: from now on a changed gain
         calls :meth:`_derive` (see :mod:`~rfel_pin.controllers.gains`)."""
         self._built = True
+        self._built_gains = gain_values(self)  # what declare_loop compares the gains with
         self._derive()
         self.last = self._initial_signals()
 
@@ -266,8 +280,55 @@ class Controller(ABC):
 
     @property
     def loop(self) -> Loop:
-        """The loop the default gains were sized for (:class:`~rfel_pin.loop.Loop`)."""
+        """The loop the default gains were sized for (:class:`~rfel_pin.loop.Loop`): the
+        declared one, or :meth:`Loop.assumed <rfel_pin.loop.Loop.assumed>` (see
+        :attr:`loop_declared`)."""
         return self._loop
+
+    def declare_loop(self, loop: Loop) -> None:
+        """Size the default gains for ``loop``, exactly as if the controller had been built
+        with ``loop=loop``; the gains assigned since construction keep their values.
+
+        Only for a controller built without ``loop=`` that has not stepped yet (its loop is
+        fixed once declared or once it runs); declaring the loop it already has is a no-op.
+        A subclass whose constructor takes no ``loop=`` sizes nothing by it: the loop is only
+        recorded.
+
+        Raises:
+            InvalidInput: ``loop`` is not a :class:`~rfel_pin.loop.Loop`, or the controller's
+                loop is already declared as another one, or it has already stepped.
+        """
+        if not isinstance(loop, Loop):
+            raise check.InvalidInput(f"loop must be an rfel_pin.Loop; got {loop!r}")
+        name = type(self).__name__
+        if self.loop_declared:
+            if loop == self._loop:
+                return
+            raise check.InvalidInput(
+                f"{name} was built for {self._loop!r}, not {loop!r}; a declared loop is fixed: "
+                f"build a new controller with loop={loop!r}"
+            )
+        if self.steps:
+            raise check.InvalidInput(
+                f"{name} has run {self.steps} steps in the assumed loop {self._loop!r}; its "
+                f"loop is fixed once it runs: call reset() first, or build it with "
+                f"loop={loop!r}"
+            )
+        if not _takes_loop(type(self)):  # a constructor without loop=: its gains do not use it
+            self._loop, self.loop_declared = loop, True
+            return
+        built = self._built_gains
+        kept = {k: v for k, v in gain_values(self).items() if not same_value(v, built.get(k))}
+        if "saturation_relax" in self.__dict__:
+            kept["saturation_relax"] = self.__dict__["saturation_relax"]
+        args, kwargs = self._arguments
+        if "dt" in kept:  # a period assigned since construction is the one to size for
+            kwargs = {**kwargs, "dt": kept.pop("dt")}
+        self.__dict__.clear()
+        self._arguments = (args, kwargs)
+        type(self).__init__(self, *args, **{**kwargs, "loop": loop})
+        for key, value in kept.items():
+            setattr(self, key, value)
 
     @property
     def signals(self) -> Signals:
@@ -364,6 +425,12 @@ class Controller(ABC):
         vector_space = self.robot.nq == self.robot.nv
         e = q_d - q if vector_space else pin.difference(self.model, q, q_d)
         return e, v_d - v
+
+
+def _takes_loop(cls: type) -> bool:
+    """Whether ``cls(...)`` accepts ``loop=`` (a keyword, or ``**kwargs``)."""
+    params = inspect.signature(cls).parameters.values()
+    return any(p.name == "loop" or p.kind is p.VAR_KEYWORD for p in params)
 
 
 def _time(t: Any) -> float:

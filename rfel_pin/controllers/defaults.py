@@ -157,6 +157,22 @@ def start_damping(
     return K_D * (limit / share) if share > limit else K_D
 
 
+def start_pd(
+    scales: RobotScales, K_p: FloatArray, K_v: FloatArray, M_start: FloatArray, dt: float
+) -> tuple[FloatArray, FloatArray]:
+    """PD's default ``(K_p, K_v)`` fitted to the start pose, ``M_start = M(q0)`` [kg m^2]:
+    ``K_v`` as RobustFEL's ``K_D`` (:func:`start_damping`), and ``K_p = (b / 4) K_v``, ``b``
+    [1/s] the fitted ``K_v``'s bandwidth (the budget's ``bandwidth`` in the inertia's shape,
+    ``kappa`` times the lowering of the diagonal otherwise): each mode stays critically
+    damped at ``b / 2``, as ``(kappa/2)^2 diag(m)``, ``kappa diag(m)`` is at ``kappa / 2``.
+    Returns ``(K_p, K_v)`` themselves when ``K_v`` is kept unchanged."""
+    fitted = start_damping(scales, K_v, M_start, dt)
+    if fitted is K_v:
+        return K_p, K_v
+    b = scales.bandwidth if scales.coupled else scales.kappa * float(fitted[0, 0] / K_v[0, 0])
+    return 0.25 * b * fitted, fitted
+
+
 def sampled_gain(m: FloatArray, k: FloatArray, dt: float) -> float:
     """``dt lambda_max(M^-1 K)`` for an SPD ``K`` (a vector: ``diag(K)``), dimensionless.
 

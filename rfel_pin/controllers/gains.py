@@ -72,6 +72,20 @@ class Gain:
         return adaptation_gain(name, value, obj.basis.p)
 
 
+def gain_values(obj: Any) -> dict[str, Any]:
+    """The values of every :class:`Gain` of ``obj``'s class, by name."""
+    classes = type(obj).__mro__
+    names = {n for klass in classes for n, a in vars(klass).items() if isinstance(a, Gain)}
+    return {name: obj.__dict__[name] for name in sorted(names) if name in obj.__dict__}
+
+
+def same_value(a: Any, b: Any) -> bool:
+    """Whether two gain values are equal (arrays element by element)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.shape(a) == np.shape(b) and np.array_equal(a, b))
+    return bool(a == b)
+
+
 def adaptation_gain(name: str, value: Any, p: int) -> float | np.ndarray:
     """A positive scalar, or a ``p x p`` SPD matrix (stored read-only)."""
     try:

@@ -68,7 +68,10 @@ def simulate(
 
     Args:
         robot: the controller's model of the arm (the plant defaults to the same arm).
-        controller: any :class:`~rfel_pin.controllers.Controller` built for ``robot``.
+        controller: any :class:`~rfel_pin.controllers.Controller` built for ``robot``.  One
+            built without ``loop=`` that has not stepped gets the devices' loop
+            (:meth:`Devices.loop <rfel_pin.simulation.devices.Devices.loop>`) declared
+            (:meth:`~rfel_pin.controllers.Controller.declare_loop`) before the first period.
         trajectory: has ``sample(t) -> (q_d, v_d, a_d)``; ``cartesian(t)`` and ``period``
             are used when present.
         duration: simulated time [s]; default the scenario's.
@@ -136,6 +139,8 @@ def simulate(
     if devices is None:
         devices = (scenario or Scenario()).devices(robot, seed)
     _check_devices(devices)
+    if not controller.loop_declared and controller.steps == 0:
+        controller.declare_loop(devices.loop(dt))  # the devices' loop sizes its default gains
     if lyapunov and not hasattr(controller, "lyapunov"):
         raise InvalidInput(
             f"lyapunov=True needs a controller with a Lyapunov function (RobustFEL, "
@@ -162,6 +167,7 @@ def simulate(
         "robot": robot.name,
         "controller": type(controller).__name__,
         "controller_repr": repr(controller),
+        "loop": repr(controller.loop),
         "scenario": scenario.name if scenario is not None else "custom",
         "engine": getattr(plant, "engine", type(plant).__name__),
         "plant": repr(plant),
