@@ -25,7 +25,8 @@ class ComputedTorque(PDTerm, Controller):
     Args:
         robot: the arm (nominal model).
         dt: control period [s].
-        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`; default the exact loop).
+        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`; default undeclared, sized for
+            ``Loop.assumed(dt)``).
         K_p: acceleration stiffness [1/s^2]; default ``(kappa/2)^2``.
         K_v: acceleration damping [1/s]; default ``kappa``, the loop budget's
             (:func:`~rfel_pin.loop.loop_bandwidths`; ``min(60, 0.15 / dt)`` on the exact

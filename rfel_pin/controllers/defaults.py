@@ -158,19 +158,17 @@ def start_damping(
 
 
 def start_pd(
-    scales: RobotScales, K_p: FloatArray, K_v: FloatArray, M_start: FloatArray, dt: float
+    scales: RobotScales, K_p: FloatArray, K_v: FloatArray, M_start: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """PD's default ``(K_p, K_v)`` fitted to the start pose, ``M_start = M(q0)`` [kg m^2]:
-    ``K_v`` as RobustFEL's ``K_D`` (:func:`start_damping`), and ``K_p = (b / 4) K_v``, ``b``
-    [1/s] the fitted ``K_v``'s bandwidth (the budget's ``bandwidth`` in the inertia's shape,
-    ``kappa`` times the lowering of the diagonal otherwise): each mode stays critically
-    damped at ``b / 2``, as ``(kappa/2)^2 diag(m)``, ``kappa diag(m)`` is at ``kappa / 2``.
-    Returns ``(K_p, K_v)`` themselves when ``K_v`` is kept unchanged."""
-    fitted = start_damping(scales, K_v, M_start, dt)
-    if fitted is K_v:
+    """PD's default ``(K_p, K_v)`` at the start pose, ``M_start = M(q0)`` [kg m^2]: on an arm
+    too coupled for a diagonal gain in this loop (:attr:`RobotScales.coupled`), the inertia's
+    shape ``K_v = bandwidth M_start``, ``K_p = (bandwidth / 4) K_v``: every mode at ``q0``
+    critically damped at ``bandwidth / 2``, as the diagonal default is at ``kappa / 2``.
+    Otherwise ``(K_p, K_v)`` themselves, unchanged."""
+    if not scales.coupled:
         return K_p, K_v
-    b = scales.bandwidth if scales.coupled else scales.kappa * float(fitted[0, 0] / K_v[0, 0])
-    return 0.25 * b * fitted, fitted
+    K_v = scales.bandwidth * 0.5 * (M_start + M_start.T)
+    return 0.25 * scales.bandwidth * K_v, K_v
 
 
 def sampled_gain(m: FloatArray, k: FloatArray, dt: float) -> float:

@@ -24,8 +24,8 @@ class LearningController(Controller):
     Args:
         robot: the arm.
         dt: control period [s].
-        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`; default the exact loop): the
-            default gains are sized within its budget.
+        loop: the loop's delays (:class:`~rfel_pin.loop.Loop`; default undeclared, sized for
+            ``Loop.assumed(dt)``): the default gains are sized within its budget.
         basis: a :class:`~rfel_pin.bases.Basis` or a name of
             :data:`~rfel_pin.bases.BASIS_NAMES` (default ``"pinocchio"``: the Pinocchio
             regressor with friction columns).

@@ -24,10 +24,10 @@ class PD(PDTerm, Controller):
             :mod:`~rfel_pin.controllers.defaults`).
         K_v: damping [N m s/rad]; default ``kappa diag(m)``.
 
-    When both gains are the defaults, they are fitted to ``M(q0)`` at the first step as
-    RobustFEL's ``K_D`` is (:func:`~rfel_pin.controllers.defaults.start_pd`): lowered to the
-    loop's damping limit at ``q0``, or, on an arm too coupled for diagonal gains in this loop,
-    in the inertia's shape; ``reset()`` restores the unfitted defaults.
+    When both gains are the defaults and the arm is too coupled for diagonal gains in this
+    loop, they take the inertia's shape ``M(q0)`` at the first step, as RobustFEL's ``K_D``
+    does (:func:`~rfel_pin.controllers.defaults.start_pd`); ``reset()`` restores the unfitted
+    defaults.
     """
 
     name = "pd"
@@ -65,7 +65,7 @@ class PD(PDTerm, Controller):
         d = self.defaults
         if d is not None and self.K_p is d[0] and self.K_v is d[1]:  # assigned gains are kept
             M_start = self.robot.mass_matrix(q)  # (nv, nv) [kg m^2]
-            self.K_p, self.K_v = start_pd(self.scales, self.K_p, self.K_v, M_start, self.dt)
+            self.K_p, self.K_v = start_pd(self.scales, self.K_p, self.K_v, M_start)
             self.fitted = (self.K_p, self.K_v)
         self.started = True
 

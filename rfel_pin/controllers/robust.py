@@ -63,8 +63,9 @@ class RobustFEL(SlotineLiController):
     Args:
         robot: the arm.
         dt: control period [s].
-        loop: the delays of the loop it runs in (:class:`~rfel_pin.loop.Loop`; default the
-            exact loop): the default gains and the layer cap are sized within its budget.
+        loop: the delays of the loop it runs in (:class:`~rfel_pin.loop.Loop`; default
+            undeclared, sized for ``Loop.assumed(dt)``: see :class:`~rfel_pin.controllers.
+            Controller`): the default gains and the layer cap are sized within its budget.
         parts: the deviations from Theorem 1 (a sequence of parts; ``()``: none); default
             :data:`~rfel_pin.controllers.parts.DEFAULT_PARTS`.  Each is copied.
         basis, theta0, Lambda, K_D, Gamma: see
