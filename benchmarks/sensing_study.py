@@ -14,7 +14,10 @@ sensor, estimator and actuator of a sensing preset
 
 Plant: the controller's URDF with 0.5 N m s/rad of viscous friction on every joint and the
 URDF effort limits; trajectory: the paper's circle on the two-link arm, the default circle
-elsewhere; runs start at rest at ``q_d(0)``; default gains everywhere.  Figures per run:
+elsewhere; runs start at rest at ``q_d(0)``; default gains everywhere, each controller built
+with ``loop=`` the loop its preset's devices make (:meth:`Devices.loop
+<rfel_pin.simulation.devices.Devices.loop>`, as :func:`~rfel_pin.simulation.simulate`
+declares it).  Figures per run:
 
 * ``rms``: RMS over the last trajectory period of the true joint error ``||q_d - q||`` [rad];
 * ``tv``: torque total variation per step, mean of ``||tau_k+1 - tau_k||_1`` over the run, of
@@ -138,10 +141,11 @@ def user_loop(
     robot = load_robot(arm)
     spec = as_sensing(preset)
     dt = spec.dt or 1e-3
+    devices = sensing_devices(spec, robot, dt, seed)
     cls, kwargs = CONTROLLERS[controller]
-    ctrl = cls(robot, dt=dt, **kwargs)
+    ctrl = cls(robot, dt=dt, loop=devices.loop(dt), **kwargs)  # the loop the devices make
     plant = Plant(robot, friction_v=FRICTION_V)
-    sensor, estimator, actuator = sensing_devices(spec, robot, dt, seed)
+    sensor, estimator, actuator = devices
     traj = trajectory(robot)
     q_d, _, _ = traj.sample(0.0)
     q, v = np.array(q_d, dtype=float), np.zeros(robot.nv)
