@@ -10,17 +10,19 @@ period at a time around :meth:`~rfel_pin.Controller.step`)::
     q, v = plant.advance(q, v, plant.saturate(tau), t, dt, substeps)
 
 Plant: the controller's URDF with 0.5 N m s/rad of viscous friction on every joint and the
-URDF effort limits; trajectory: the paper's circle on the two-link arm, the default circle
-elsewhere; start at rest at ``q_d(0)``; 6 s.  Figures per run:
+URDF effort limits (not the URDF's ``<dynamics damping friction>``: RobustFEL's model starts
+with friction zero, ``theta0="nominal"``, to match); trajectory: the paper's circle on the
+two-link arm, the default circle elsewhere; start at rest at ``q_d(0)``; 6 s.  Figures per
+run:
 
 * ``rms``: RMS over the last 2 s of the true joint error ``||q_d - q||`` [rad];
 * ``tv``: mean over the run of ``||tau_k+1 - tau_k||_1``, the commanded torque [N m];
 * ``diverged``: the time [s] at which the state left ``|v| < 1e3`` rad/s, became non-finite,
   or the controller raised (``None``: it did not).
 
-Gains: ``--gains defaults`` (today's constructors' defaults) or ``--gains derived`` (the
-bandwidths of :func:`rfel_pin.loop.loop_bandwidths` for the loop the run has, passed
-explicitly through today's constructors: see :func:`derived_controller`).
+Gains: ``--gains defaults`` (the constructors' defaults with no ``loop=``: the loop undeclared,
+so sized for :meth:`Loop.assumed <rfel_pin.loop.Loop.assumed>`) or ``--gains derived`` (each
+controller built with ``loop=`` the loop the run has: see :func:`derived_controller`).
 
 Examples::
 
@@ -88,7 +90,16 @@ def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: flo
     from rfel_pin.loop import Loop
 
     loop = Loop(torque_delay=delay * dt, velocity_lag=velocity_lag(dt, cutoff))
-    cls = {"pd": PD, "computed_torque": ComputedTorque, "robust_fel": RobustFEL}[name]
+    return build(name, robot, dt, loop)
+
+
+def build(name: str, robot: Any, dt: float, loop: Any = None) -> Any:
+    """``name`` with default gains for ``loop`` (None: undeclared); RobustFEL's model starts
+    from the URDF's inertial parameters with friction zero (``theta0="nominal"``), as the
+    plant here has no ``<dynamics damping friction>`` of the URDF."""
+    if name == "robust_fel":
+        return RobustFEL(robot, dt=dt, loop=loop, theta0="nominal")
+    cls = {"pd": PD, "computed_torque": ComputedTorque}[name]
     return cls(robot, dt=dt, loop=loop)
 
 
@@ -105,8 +116,7 @@ def run(
     if gains == "derived":
         ctrl = derived_controller(controller, robot, dt, delay, cutoff)
     else:
-        cls = {"pd": PD, "computed_torque": ComputedTorque, "robust_fel": RobustFEL}[controller]
-        ctrl = cls(robot, dt=dt)
+        ctrl = build(controller, robot, dt)
     plant = Plant(robot, friction_v=FRICTION_V)
     traj = trajectory(robot)
     q_d, _, _ = traj.sample(0.0)
@@ -299,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         command = "python benchmarks/delay_grid.py " + " ".join(argv or sys.argv[1:])
         args.out.write_text(
-            f"# Delay grid ({args.gains} gains)\n\nMade by `{command}` "
+            f"# Delay grid (gains: {args.gains})\n\nMade by `{command}` "
             f"({time.perf_counter() - start:.0f} s).  Loop: benchmarks/delay_grid.py's "
             f"docstring; RMS over the last {LAST:g} s of {DURATION:g} s, TV the mean "
             f"||tau_k+1 - tau_k||_1 per step.\n\n{text}\n"
