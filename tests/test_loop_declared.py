@@ -192,3 +192,15 @@ def test_pd_is_fitted_to_the_start_pose_on_a_loop_too_slow_for_its_diagonal(
     given = PD(robot, dt=DT, loop=loop, K_v=unfitted)
     given.step(0.0, q0, z, q0, z, z)
     np.testing.assert_array_equal(given.K_v, unfitted)
+
+
+def test_a_refused_simulate_leaves_the_controller_undeclared(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """``simulate`` declares the loop only once every argument passed its checks: a refused
+    run (a bad ``q0``) leaves the controller as it was built."""
+    robot = cached_robot("twolink")
+    ctrl = RobustFEL(robot, dt=DT)
+    with pytest.raises(InvalidInput):
+        simulate(robot, ctrl, CircleTrajectory.paper(robot), 0.01, q0=[0.0, math.nan, 1.0])
+    assert not ctrl.loop_declared and ctrl.loop == Loop.assumed(DT)

@@ -139,8 +139,6 @@ def simulate(
     if devices is None:
         devices = (scenario or Scenario()).devices(robot, seed)
     _check_devices(devices)
-    if not controller.loop_declared and controller.steps == 0:
-        controller.declare_loop(devices.loop(dt))  # the devices' loop sizes its default gains
     if lyapunov and not hasattr(controller, "lyapunov"):
         raise InvalidInput(
             f"lyapunov=True needs a controller with a Lyapunov function (RobustFEL, "
@@ -153,6 +151,9 @@ def simulate(
         substeps = plant.auto_substeps(q, dt)
     substeps = _count("substeps", substeps)
 
+    # every argument checked: the controller changes only now
+    if not controller.loop_declared and controller.steps == 0:
+        controller.declare_loop(devices.loop(dt))  # the devices' loop sizes its default gains
     limits = DivergenceLimits.of(robot, q)
     # an rfel_pin engine's _advance is its advance without input checks (checked here once)
     advance = getattr(plant, "_advance", plant.advance)
