@@ -109,9 +109,16 @@ KD_SHAPE = os.environ.get("DELAY_GRID_KD", "auto")
 
 
 def run(
-    arm: str, dt: float, delay: int, cutoff: float, controller: str, gains: str = "defaults"
+    arm: str,
+    dt: float,
+    delay: int,
+    cutoff: float,
+    controller: str,
+    gains: str = "defaults",
+    counts: int = COUNTS,
 ) -> Cell:
-    """One run of the loop of the module docstring."""
+    """One run of the loop of the module docstring, with encoders of ``counts`` per
+    revolution."""
     robot = load_robot(arm)
     if gains == "derived":
         ctrl = derived_controller(controller, robot, dt, delay, cutoff)
@@ -124,7 +131,7 @@ def run(
     substeps = plant.auto_substeps(q, dt)
     steps = int(round(DURATION / dt))
     first = steps - int(round(LAST / dt))
-    step = 2.0 * math.pi / COUNTS
+    step = 2.0 * math.pi / counts
     beta = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
     line: deque[np.ndarray] = deque()
     q_prev: np.ndarray | None = None
@@ -265,6 +272,93 @@ def exact_gains() -> str:
     return "\n".join(lines)
 
 
+#: The declared grid's tables (``--gains derived``, every registered arm in two halves) and the
+#: block of docs/sensing.md that :func:`summary` renders from them.
+DECLARED = (
+    Path(__file__).resolve().parent / "results" / "delay_grid_declared_a.md",
+    Path(__file__).resolve().parent / "results" / "delay_grid_declared_b.md",
+)
+SENSING_DOC = Path(__file__).resolve().parents[1] / "docs" / "sensing.md"
+BLOCK = "delay-grid"
+
+
+def parse(text: str) -> list[Cell]:
+    """The cells of a table written by :func:`table` (``nan`` where a run diverged)."""
+    cells = []
+    for line in text.splitlines():
+        cols = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cols) != 5 + len(CONTROLLERS) or not cols[1].replace(".", "").isdigit():
+            continue
+        arm, dt, delay, cutoff = cols[0], float(cols[1]) * 1e-3, int(cols[2]), float(cols[3])
+        for name, col in zip(CONTROLLERS, cols[4:-1], strict=True):
+            if col.startswith("**diverges"):
+                t = float(col.split()[1])
+                cells.append(Cell(arm, dt, delay, cutoff, name, math.nan, math.nan, t))
+            else:
+                rms, tv = (float(x) for x in col.split(" / "))
+                cells.append(Cell(arm, dt, delay, cutoff, name, rms, tv, None))
+    return cells
+
+
+def summary(cells: list[Cell]) -> str:
+    """Per arm over its loops: how many RobustFEL runs diverged, moved their torque more than
+    2x PD's per step, tracked above computed torque's error / 3; and the largest ratios."""
+    rows: dict[str, dict[tuple[Any, ...], dict[str, Cell]]] = {}
+    for c in cells:
+        rows.setdefault(c.arm, {}).setdefault((c.dt, c.delay, c.cutoff), {})[c.controller] = c
+    lines = [
+        "| arm | loops | RobustFEL diverged | TV > 2x PD | RMS > CT / 3 | RMS > CT | "
+        "largest RMS / CT's | largest TV / PD's |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    total = [0, 0, 0, 0, 0]
+    for arm, loops in rows.items():
+        n, div, tv_miss, third, above = len(loops), 0, 0, 0, 0
+        worst_rms, worst_tv = 0.0, 0.0
+        for by in loops.values():
+            r, ct, pd = by["robust_fel"], by["computed_torque"], by["pd"]
+            if r.diverged is not None:
+                div += 1
+                continue
+            if ct.diverged is None:
+                worst_rms = max(worst_rms, r.rms / ct.rms)
+                third += r.rms > ct.rms / 3
+                above += r.rms > ct.rms
+            if pd.diverged is None:
+                worst_tv = max(worst_tv, r.tv / pd.tv)
+                tv_miss += r.tv > 2 * pd.tv
+        for i, x in enumerate((n, div, tv_miss, third, above)):
+            total[i] += x
+        lines.append(
+            f"| {arm} | {n} | {div} | {tv_miss} | {third} | {above} | {worst_rms:.2f} | "
+            f"{worst_tv:.2f} |"
+        )
+    lines.append("| all | " + " | ".join(str(x) for x in total) + " | | |")
+    return "\n".join(lines)
+
+
+def render_block() -> str:
+    """The docs/sensing.md block: the command and :func:`summary` of :data:`DECLARED`."""
+    cells = [c for path in DECLARED for c in parse(path.read_text(encoding="utf-8"))]
+    names = ", ".join(f"`benchmarks/results/{p.name}`" for p in DECLARED)
+    return (
+        "Made by `python benchmarks/delay_grid.py --gains derived --arms <half> --out <file>` "
+        f"for the two halves of the registered arms ({names}, whose first lines give the "
+        "commands), rendered by `python benchmarks/delay_grid.py --summary --write`.\n\n"
+        + summary(cells)
+        + "\n"
+    )
+
+
+def write_block(text: str, body: str) -> str:
+    """``text`` with the block :data:`BLOCK` replaced by ``body`` (markers kept)."""
+    start, end = f"<!-- {BLOCK}:begin -->\n", f"<!-- {BLOCK}:end -->"
+    head, sep, rest = text.partition(start)
+    if not sep or end not in rest:
+        raise SystemExit(f"{SENSING_DOC}: no block <!-- {BLOCK}:begin --> ... :end -->")
+    return head + start + "\n" + body + "\n" + end + rest.split(end, 1)[1]
+
+
 def _floats(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x]
 
@@ -277,18 +371,36 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dts", default="0.001,0.002", help="control periods [s]")
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
     parser.add_argument("--gains", choices=("defaults", "derived"), default="defaults")
+    parser.add_argument(
+        "--counts", type=int, default=COUNTS, help="encoder counts per revolution (> 0)"
+    )
     parser.add_argument("--out", type=Path, help="write the table (markdown) here")
     parser.add_argument(
         "--paper-check", action="store_true", help="only the paper scenario (paper_check)"
     )
     parser.add_argument("--exact-gains", action="store_true", help="only exact_gains()")
+    parser.add_argument(
+        "--summary", action="store_true", help="summarize the declared grid's tables (no run)"
+    )
+    parser.add_argument(
+        "--write", action="store_true", help="with --summary: write it into docs/sensing.md"
+    )
     args = parser.parse_args(argv)
+    if args.summary:
+        body = render_block()
+        if args.write:
+            text = SENSING_DOC.read_text(encoding="utf-8")
+            SENSING_DOC.write_text(write_block(text, body), encoding="utf-8")
+        print(body)
+        return 0
     if args.paper_check:
         print(paper_check())
         return 0
     if args.exact_gains:
         print(exact_gains())
         return 0
+    if args.counts <= 0:
+        parser.error(f"--counts must be > 0; got {args.counts}")
     controllers = tuple(c for c in args.controllers.split(",") if c)
     cells = []
     start = time.perf_counter()
@@ -300,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
             for delay in [int(d) for d in _floats(args.delays)]:
                 for cutoff in _floats(args.filters):
                     for name in controllers:
-                        c = run(arm, dt, delay, cutoff, name, args.gains)
+                        c = run(arm, dt, delay, cutoff, name, args.gains, args.counts)
                         cells.append(c)
                         print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",
                               flush=True)  # fmt: skip
