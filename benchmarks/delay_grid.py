@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, list_robots, load_robot
-from rfel_pin.controllers.parts import DEFAULT_PARTS, LayerCap, replace
+from rfel_pin.controllers.parts import DEFAULT_PARTS, LayerCap, WeightedNorm, replace
 from rfel_pin.exceptions import RfelError
 
 FRICTION_V = 0.5  # [N m s/rad], every joint
@@ -84,21 +84,31 @@ def velocity_lag(dt: float, cutoff: float) -> float:
     return 0.5 * dt + (1.0 - beta) * dt / beta
 
 
-def derived_controller(name: str, robot: Any, dt: float, delay: int, cutoff: float) -> Any:
+def derived_controller(
+    name: str, robot: Any, dt: float, delay: int, cutoff: float, norm: str = "default"
+) -> Any:
     """``name`` built for the loop of this run, declared: ``cls(robot, dt=dt, loop=Loop(...))``
     (the library sizes every default gain within the loop's budget, docs/math.md §10)."""
     from rfel_pin.loop import Loop
 
     loop = Loop(torque_delay=delay * dt, velocity_lag=velocity_lag(dt, cutoff))
-    return build(name, robot, dt, loop)
+    return build(name, robot, dt, loop, norm)
 
 
-def build(name: str, robot: Any, dt: float, loop: Any = None) -> Any:
+#: RobustFEL's parts: the defaults, or (``--norm inertia``) with ``WeightedNorm(P="inertia")``.
+PARTS = {
+    "default": DEFAULT_PARTS,
+    "inertia": replace(DEFAULT_PARTS, WeightedNorm(P="inertia")),
+}
+
+
+def build(name: str, robot: Any, dt: float, loop: Any = None, norm: str = "default") -> Any:
     """``name`` with default gains for ``loop`` (None: undeclared); RobustFEL's model starts
     from the URDF's inertial parameters with friction zero (``theta0="nominal"``), as the
-    plant here has no ``<dynamics damping friction>`` of the URDF."""
+    plant here has no ``<dynamics damping friction>`` of the URDF, and its parts are
+    ``PARTS[norm]``."""
     if name == "robust_fel":
-        return RobustFEL(robot, dt=dt, loop=loop, theta0="nominal")
+        return RobustFEL(robot, dt=dt, loop=loop, theta0="nominal", parts=PARTS[norm])
     cls = {"pd": PD, "computed_torque": ComputedTorque}[name]
     return cls(robot, dt=dt, loop=loop)
 
@@ -116,14 +126,15 @@ def run(
     controller: str,
     gains: str = "defaults",
     counts: int = COUNTS,
+    norm: str = "default",
 ) -> Cell:
     """One run of the loop of the module docstring, with encoders of ``counts`` per
     revolution."""
     robot = load_robot(arm)
     if gains == "derived":
-        ctrl = derived_controller(controller, robot, dt, delay, cutoff)
+        ctrl = derived_controller(controller, robot, dt, delay, cutoff, norm)
     else:
-        ctrl = build(controller, robot, dt)
+        ctrl = build(controller, robot, dt, None, norm)
     plant = Plant(robot, friction_v=FRICTION_V)
     traj = trajectory(robot)
     q_d, _, _ = traj.sample(0.0)
@@ -211,8 +222,9 @@ def table(cells: list[Cell], controllers: tuple[str, ...]) -> str:
 
 def paper_check() -> str:
     """The paper's scenario (two-link, friction and disturbance, exact sensors, 1 ms) with
-    RobustFEL's defaults and with the gains :func:`rfel_pin.loop.loop_bandwidths` gives for
-    :meth:`Loop.exact() <rfel_pin.loop.Loop.exact>`, passed explicitly: last-period Cartesian
+    RobustFEL's defaults, with the gains :func:`rfel_pin.loop.loop_bandwidths` gives for
+    :meth:`Loop.exact() <rfel_pin.loop.Loop.exact>`, passed explicitly, and with the inertia
+    weight (``PARTS["inertia"]``): last-period Cartesian
     RMS [mm] and the robust torque's mean change per step [N m]."""
     from rfel_pin import simulate
     from rfel_pin.controllers.defaults import sampled_gain
@@ -235,7 +247,12 @@ def paper_check() -> str:
     ]
     parts = replace(DEFAULT_PARTS, LayerCap(share=c))
     derived = RobustFEL(robot, dt=dt, K_D=base.K_D, Lambda=bw.lam, Gamma=base.Gamma, parts=parts)
-    for label, ctrl in (("defaults", RobustFEL(robot, dt=dt)), ("budget, explicit", derived)):
+    runs = (
+        ("defaults", RobustFEL(robot, dt=dt)),
+        ("budget, explicit", derived),
+        ('WeightedNorm(P="inertia")', RobustFEL(robot, dt=dt, parts=PARTS["inertia"])),
+    )
+    for label, ctrl in runs:
         m = simulate(robot, ctrl, traj, scenario=paper_scenario()).metrics()
         lines.append(f"| {label} | {1e3 * m['rms_cart_last']:.4f} | {m['tau_r_tv_per_step']:.4f} |")
     return "\n".join(lines)
@@ -283,18 +300,23 @@ BLOCK = "delay-grid"
 
 
 def parse(text: str) -> list[Cell]:
-    """The cells of a table written by :func:`table` (``nan`` where a run diverged)."""
-    cells = []
+    """The cells of a table written by :func:`table` (``nan`` where a run diverged); its
+    header names the controllers."""
+    cells: list[Cell] = []
+    names: list[str] = []
     for line in text.splitlines():
         cols = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cols) != 5 + len(CONTROLLERS) or not cols[1].replace(".", "").isdigit():
+        if cols and cols[0] == "arm":
+            names = [c.split(":")[0] for c in cols[4:-1]]
+            continue
+        if not names or len(cols) != 5 + len(names) or not cols[1].replace(".", "").isdigit():
             continue
         arm, dt, delay, cutoff = cols[0], float(cols[1]) * 1e-3, int(cols[2]), float(cols[3])
-        for name, col in zip(CONTROLLERS, cols[4:-1], strict=True):
+        for name, col in zip(names, cols[4:-1], strict=True):
             if col.startswith("**diverges"):
                 t = float(col.split()[1])
                 cells.append(Cell(arm, dt, delay, cutoff, name, math.nan, math.nan, t))
-            else:
+            elif col != "-":
                 rms, tv = (float(x) for x in col.split(" / "))
                 cells.append(Cell(arm, dt, delay, cutoff, name, rms, tv, None))
     return cells
@@ -371,6 +393,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dts", default="0.001,0.002", help="control periods [s]")
     parser.add_argument("--controllers", default=",".join(CONTROLLERS))
     parser.add_argument("--gains", choices=("defaults", "derived"), default="defaults")
+    parser.add_argument("--norm", choices=tuple(PARTS), default="default", help="PARTS")
     parser.add_argument(
         "--counts", type=int, default=COUNTS, help="encoder counts per revolution (> 0)"
     )
@@ -385,7 +408,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--write", action="store_true", help="with --summary: write it into docs/sensing.md"
     )
+    parser.add_argument(
+        "--tables",
+        type=Path,
+        nargs="+",
+        help="with --summary: these tables instead (a later one's cells replace an earlier's)",
+    )
     args = parser.parse_args(argv)
+    if args.summary and args.tables:
+        if args.write:
+            parser.error("--write renders the declared tables only; drop --tables")
+        merged: dict[tuple[Any, ...], Cell] = {}
+        for path in args.tables:
+            for c in parse(path.read_text(encoding="utf-8")):
+                merged[(c.arm, c.dt, c.delay, c.cutoff, c.controller)] = c
+        print(summary(list(merged.values())))
+        return 0
     if args.summary:
         body = render_block()
         if args.write:
@@ -412,7 +450,7 @@ def main(argv: list[str] | None = None) -> int:
             for delay in [int(d) for d in _floats(args.delays)]:
                 for cutoff in _floats(args.filters):
                     for name in controllers:
-                        c = run(arm, dt, delay, cutoff, name, args.gains, args.counts)
+                        c = run(arm, dt, delay, cutoff, name, args.gains, args.counts, args.norm)
                         cells.append(c)
                         print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",
                               flush=True)  # fmt: skip

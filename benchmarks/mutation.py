@@ -310,9 +310,19 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "WeightedNorm(P) ignored (the default P)",
         NORM,
-        (r"if self\.P is None:",),
+        (r"if self\.P is None or self\._inertia\(\):",),
         "if True:",
         (f"{GAINS}::test_changed_gain_equals_a_controller_built_with_it[robust_fel-P]",),
+    ),
+    M(
+        'WeightedNorm(P="inertia") keeps the diagonal weight',
+        NORM,
+        (r"ctrl\.P = M_start / float\(np\.diag\(M_start\)\.max\(\)\)",),
+        "ctrl.P = ctrl.P",
+        (
+            "tests/test_weighted_norm.py::"
+            "test_the_inertia_weight_moves_every_mode_of_the_layer_at_one_rate[xarm7]",
+        ),
     ),
     M(
         "FittedDamping never fits K_D",

@@ -1,0 +1,76 @@
+"""The adaptation-rate figures of docs/math.md §10.4 are what benchmarks/results/ holds, and a
+fresh run of one arm gives its row (benchmarks/adaptation_rate.py, the exact loop)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / "benchmarks" / "results"
+
+
+def _script(name: str) -> ModuleType:
+    """A script of benchmarks/ as a module (by path: sys.path stays as it is)."""
+    spec = importlib.util.spec_from_file_location(
+        f"_bench_{name}", REPO / "benchmarks" / f"{name}.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def _rows(path: Path) -> dict[str, tuple[str, bool]]:
+    """arm -> (the per-period cell as printed, third period <= 1e-3) of a table of
+    adaptation_rate.py (the Γ x 1 rows)."""
+    out = {}
+    for line in path.read_text(encoding="utf-8").splitlines():
+        cols = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cols) == 4 and cols[1] == "1":  # arm | Gamma x | cells | met
+            out[cols[0]] = (cols[2], cols[3] == "yes")
+        elif len(cols) == 3 and cols[0] not in ("arm", "---"):  # arm | cells | met
+            out.setdefault(cols[0], (cols[1], cols[2] == "yes"))
+    return out
+
+
+def test_the_counts_docs_state_are_the_tables() -> None:
+    """'on 5 of 10' with the default weight and '9 of 10' with the inertia weight, as the two
+    tables give them; and the delay grid's '9 of 270' TV misses of the inertia weight."""
+    math_md = (REPO / "docs" / "math.md").read_text(encoding="utf-8")
+    default = _rows(RESULTS / "adaptation_rate.md")
+    inertia = _rows(RESULTS / "adaptation_rate_inertia.md")
+    assert len(default) == len(inertia) == 10
+    met_d = sum(met for _, met in default.values())
+    met_i = sum(met for _, met in inertia.values())
+    assert f"on {met_d} of 10 registered arms" in math_md
+    assert f"{met_i} of 10 arms then\n  meet 1e-3" in math_md
+    grid = _script("delay_grid")
+    merged = {}
+    names = ("a", "b", "inertia_a", "inertia_b")
+    for name in names:
+        for c in grid.parse((RESULTS / f"delay_grid_declared_{name}.md").read_text("utf-8")):
+            merged[(c.arm, c.dt, c.delay, c.cutoff, c.controller)] = c
+    table = grid.summary(list(merged.values()))
+    total = table.splitlines()[-1].split("|")
+    loops, tv_misses = int(total[2]), int(total[4])
+    assert f"on {tv_misses} of {loops} loops" in math_md.replace("\n  ", " ")
+    sensing = (REPO / "docs" / "sensing.md").read_text(encoding="utf-8").replace("\n", " ")
+    third = int(total[5])
+    assert f"on {tv_misses} of {loops} loops" in sensing
+    assert f"misses computed torque's error / 3 on {third}" in sensing
+
+
+@pytest.mark.parametrize(
+    "norm, table", [("default", "adaptation_rate.md"), ("inertia", "adaptation_rate_inertia.md")]
+)
+def test_a_fresh_run_gives_the_xarm7_row(norm: str, table: str) -> None:
+    rate = _script("adaptation_rate")
+    fresh = rate.per_period("xarm7", 1.0, (), norm)
+    cells = ", ".join(f"{r:.2e}" for r in fresh)
+    assert cells == _rows(RESULTS / table)["xarm7"][0]
