@@ -65,11 +65,26 @@ def test_fresh_run_gives_the_tables_row(path: str) -> None:
     """``row()`` of benchmarks/urdf_corpus.py, run now with the table's duration, prints the
     same cells as docs/urdf_corpus.md (a tracked two-joint arm, a refused double pendulum, and
     Baxter's whole 15-joint tree, which tracks: <= 1 mm and <= half computed torque's under
-    +-20 % parameters and friction, 0.896 mm against 2.317)."""
+    +-20 % parameters and friction).  Text cells are equal; each figure [mm] is within 0.05 %
+    of the table's, the spread seen between releases of Pinocchio and NumPy on the 15-joint
+    tree's PD run (16.491 against 16.494 mm), well below what any change of a gain moves."""
     corpus = _corpus_module()
     entry = next(e for e in corpus.CORPUS if e.path == path and e.ee_frame is None)
     expected = _table_rows()[path]
     fresh = corpus.row(entry, duration=10.0)
     if len(fresh) < 9:
         fresh = [*fresh[:4], fresh[4], "", "", "", "refused"]
-    assert fresh == expected
+    assert len(fresh) == len(expected), (fresh, expected)
+    for got, want in zip(fresh, expected, strict=True):
+        if _is_figure(want) and _is_figure(got):
+            assert abs(float(got) - float(want)) <= 5e-4 * abs(float(want)), (got, want, fresh)
+        else:
+            assert got == want, (fresh, expected)
+
+
+def _is_figure(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
