@@ -244,3 +244,36 @@ def test_a_device_without_a_stated_delay_is_taken_at_the_assumed_loop(
     devices = sensing_devices(Sensing(counts_per_revolution=2**16), robot_twolink, dt)
     loop = devices._replace(actuator=Mystery()).loop(dt)
     assert loop.torque_delay == pytest.approx(Loop.assumed(dt).torque_delay)
+
+
+@pytest.mark.parametrize(
+    "loop, dt",
+    [
+        (Loop.exact(), 1e-3),
+        (Loop.exact(), 2e-3),
+        (Loop.assumed(1e-3), 1e-3),
+        (Loop(torque_delay=1e-3, velocity_lag=2e-3), 1e-3),
+    ],
+)
+def test_a_light_joint_is_raised_only_within_half_the_damping_limit(loop: Loop, dt: float) -> None:
+    """The UR10's wrist, the lightest joint of a registered arm: its inertia scale ``m_i`` is
+    the median ``M_ii`` raised towards 1e-3 of the heaviest joint's, but its own share
+    ``kappa dt m_i / M_ii`` stays within half the damping limit ``D dt`` (a gain margin of 2;
+    0.5 without delay), and no joint is ever lowered below its median ``M_ii``.  The limit is
+    written here from the loop's two bandwidths alone."""
+    from rfel_pin import load_robot
+    from rfel_pin.controllers.defaults import robot_scales
+
+    robot = load_robot("ur10")
+    scales = robot_scales(robot, dt, loop=loop)
+    raw = np.median([np.diag(m) for m in scales.mass_samples], axis=0)
+    bw = loop_bandwidths(loop, dt)
+    ratio = max(1.0, 0.5 * bw.damping * dt / (bw.kappa * dt))  # largest m_i / M_ii
+    expected = np.minimum(np.maximum(raw, 1e-3 * raw.max()), raw * ratio)
+    np.testing.assert_allclose(scales.m, expected, rtol=1e-12)
+    assert (scales.m >= raw * (1 - 1e-12)).all()
+    if loop.delay == 0:  # raised: the wrist is far below 1e-3 of the base
+        assert scales.m[-1] > 3 * raw[-1]
+    if loop == Loop.assumed(dt):  # D dt / 2 < kappa dt: no joint raised
+        assert ratio == 1.0
+        np.testing.assert_allclose(scales.m, raw, rtol=1e-12)

@@ -6,8 +6,9 @@ So every default here is a *bandwidth* times the joint's own inertia, with the b
 from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10):
 
 * ``m_i`` = median of ``M_ii(q)`` over ``q_ref`` and seeded configurations — the per-joint
-  inertia scale [kg m^2].  A light joint's is raised towards 1e-3 of the largest, but never
-  past ``RAISE_BUDGET / (kappa dt)`` times its own (``RAISE_BUDGET = 0.5``, below);
+  inertia scale [kg m^2].  A light joint's is raised towards 1e-3 of the largest, but only
+  while its own share ``kappa dt m_i / M_ii`` keeps a gain margin of ``GAIN_MARGIN = 2`` to
+  the budget's damping limit ``damping dt`` (below);
 * ``kappa`` = the budget's ``kappa`` [1/s] (``min(60, 0.15 / dt)`` on an exact loop),
   ``K_D = kappa diag(m)``;
 * the fastest mode of ``s`` under ``K_D`` alone, ``lambda_max(M^-1 K_D)``, at most the budget's
@@ -106,8 +107,10 @@ def robot_scales(
     raw = np.maximum(raw, 1e-12 * raw.max())  # M_ii > 0 once load_robot's audit passed
     bw = loop_bandwidths(Loop.exact() if loop is None else loop, dt)
     kappa = bw.kappa
-    # a light joint raised towards 1e-3 of the heaviest, within its own sampled budget
-    mdiag = np.minimum(np.maximum(raw, 1e-3 * raw.max()), raw * RAISE_BUDGET / (kappa * dt))
+    # a light joint raised towards 1e-3 of the heaviest, while its own share kappa dt m_i / M_ii
+    # keeps the gain margin GAIN_MARGIN to the damping limit (never lowered below M_ii)
+    raise_limit = max(1.0, bw.damping / (GAIN_MARGIN * kappa))  # largest m_i / M_ii
+    mdiag = np.minimum(np.maximum(raw, 1e-3 * raw.max()), raw * raise_limit)
     # the coupled sampled-loop number dt lambda_max(M^-1 K_D) (module docstring)
     coupled = float(np.median([sampled_gain(m, kappa * mdiag, dt) for m in masses]))
     coupling = coupled / (kappa * dt)  # A: the factor over a diagonal M's kappa dt
@@ -127,11 +130,13 @@ def robot_scales(
     )
 
 
-#: A light joint's inertia scale is raised (towards 1e-3 of the heaviest) only while its own
-#: number ``kappa dt m_i / M_ii`` stays at most this: the learned model's ``M_hat Lambda edot``
-#: (through ``a_r``) also acts on the light joint's ``s`` at the sampling rate, and grows when
-#: adaptation overestimates its inertia (pybullet's xArm 6 wrist: 20 times after 7 s).
-RAISE_BUDGET = 0.5
+#: The gain margin a raised light joint keeps to the damping limit: its scale is raised
+#: (towards 1e-3 of the heaviest) only while ``kappa dt m_i / M_ii <= damping dt / GAIN_MARGIN``.
+#: The learned model's ``M_hat Lambda edot`` (through ``a_r``) acts on the same joint's ``s``
+#: and grows when adaptation overestimates its inertia (pybullet's xArm 6 wrist: 20 times
+#: after 7 s), so the raised gain keeps the classical least gain margin, 2 (6 dB), for it.
+#: Without delay ``damping dt = 1``: the share is at most 0.5.
+GAIN_MARGIN = 2.0
 
 
 def start_damping(
