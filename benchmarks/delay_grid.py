@@ -356,7 +356,33 @@ def summary(cells: list[Cell]) -> str:
             f"{worst_tv:.2f} |"
         )
     lines.append("| all | " + " | ".join(str(x) for x in total) + " | | |")
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n\n" + spread_of_misses(rows)
+
+
+def spread_of_misses(rows: dict[str, dict[tuple[Any, ...], dict[str, Cell]]]) -> str:
+    """Where RobustFEL's error is above computed torque's / 3, by torque delay and by filter,
+    and the quantiles of the ratio over every loop where neither diverged."""
+    ratios: list[float] = []
+    by: dict[tuple[str, float], list[int]] = {}
+    for loops in rows.values():
+        for (_, delay, cutoff), loop in loops.items():
+            r, ct = loop["robust_fel"], loop["computed_torque"]
+            if r.diverged is not None or ct.diverged is not None:
+                continue
+            ratios.append(r.rms / ct.rms)
+            for key in (("torque delay [periods]", delay), ("filter [Hz]", cutoff)):
+                count = by.setdefault(key, [0, 0])
+                count[0] += r.rms > ct.rms / 3
+                count[1] += 1
+    q = np.quantile(ratios, [0.5, 0.9, 1.0]) if ratios else [math.nan] * 3
+    counts = ", ".join(
+        f"{name} {value:g}: {miss} of {n}" for (name, value), (miss, n) in sorted(by.items())
+    )
+    return (
+        f"RobustFEL's RMS / computed torque's over the {len(ratios)} loops: median {q[0]:.2f}, "
+        f"90th percentile {q[1]:.2f}, largest {q[2]:.2f}.  Above computed torque's / 3: "
+        f"{counts}."
+    )
 
 
 def render_block() -> str:

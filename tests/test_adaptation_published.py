@@ -57,7 +57,7 @@ def test_the_counts_docs_state_are_the_tables() -> None:
         for c in grid.parse((RESULTS / f"delay_grid_declared_{name}.md").read_text("utf-8")):
             merged[(c.arm, c.dt, c.delay, c.cutoff, c.controller)] = c
     table = grid.summary(list(merged.values()))
-    total = table.splitlines()[-1].split("|")
+    total = next(line for line in table.splitlines() if line.startswith("| all |")).split("|")
     loops, tv_misses = int(total[2]), int(total[4])
     assert f"on {tv_misses} of {loops} loops" in math_md.replace("\n  ", " ")
     sensing = (REPO / "docs" / "sensing.md").read_text(encoding="utf-8").replace("\n", " ")
