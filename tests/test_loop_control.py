@@ -163,6 +163,13 @@ def test_the_declared_delay_grid_is_what_docs_say_and_a_fresh_run_gives_its_row(
         "docs/sensing.md's delay-grid block is stale: python benchmarks/delay_grid.py "
         "--summary --write"
     )
+    cells = [c for path in grid.DECLARED for c in grid.parse(path.read_text(encoding="utf-8"))]
+    total = next(x for x in grid.summary(cells).splitlines() if x.startswith("| all |"))
+    loops, diverged, tv, third = (int(x) for x in total.split("|")[2:6])
+    prose = " ".join(doc.split())
+    assert f"RobustFEL diverges on none of the {loops} loops" in prose and diverged == 0
+    assert "at most 2x PD's on all of them" in prose and tv == 0
+    assert f"at most computed torque's / 3 on {loops - third} loops" in prose
     published = {
         c.controller: c
         for c in grid.parse(grid.DECLARED[0].read_text(encoding="utf-8"))
