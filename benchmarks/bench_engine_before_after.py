@@ -24,6 +24,11 @@ on trees that have it.
 Last, the public ``RobustFEL.step`` alone (input checks included), CPU time per call at a
 fixed point of the circle, median and spread over the same number of runs per side.
 
+Both sides run in this interpreter.  An old tree whose speed came from numba (223d820 and
+the trees before issue 24) runs its compiled twins only where numba is installed
+(``pip install numba``, for the comparison only: today's tree does not use it); without it,
+it times its pure-Python fallback.
+
 Usage::
 
     PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_engine_before_after.py --old 4a8855e
@@ -117,6 +122,10 @@ def split(robot: Any, scenario: Any, circle: Any, duration: float, simulate: Any
     attributes that shadow them)."""
     clock = time.process_time
     controller, plant = ctrl(robot, dt=1e-3), scenario.plant(robot, 0)
+    if hasattr(controller, "declare_loop"):  # declared here, so simulate keeps the timers below
+        from rfel_pin.loop import Loop
+
+        controller.declare_loop(Loop.exact())  # the exact sensors' loop, as simulate declares it
     spent = {"controller": 0.0, "plant": 0.0}
     # simulate calls an engine's unchecked _advance when it has one (today's tree)
     method = "_advance" if hasattr(plant, "_advance") else "advance"
