@@ -315,6 +315,13 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{GAINS}::test_changed_gain_equals_a_controller_built_with_it[robust_fel-P]",),
     ),
     M(
+        "the derived values do not follow the gains the start hooks set",
+        ROBUST,
+        (r"self\.started = True\n        self\._derive\(\)",),
+        "self.started = True",
+        ("tests/test_weighted_norm.py::test_the_parts_order_does_not_change_the_law",),
+    ),
+    M(
         'WeightedNorm(P="inertia") keeps the diagonal weight',
         NORM,
         (r"ctrl\.P = M_start / float\(np\.diag\(M_start\)\.max\(\)\)",),

@@ -82,3 +82,32 @@ def test_an_assigned_weight_is_kept_and_reset_restores_the_built_one(
     with pytest.raises(InvalidGain, match="'inertia'"):
         WeightedNorm(P="inertial")
     assert "WeightedNorm(P='inertia')" in repr(_inertia_controller(robot))
+
+
+def test_the_parts_order_does_not_change_the_law(cached_robot: Callable[[str], Robot]) -> None:
+    """With the layer cap listed before the parts that set ``P`` and ``K_D`` at the first step,
+    the cap still follows them: the torques are those of the default order."""
+    from rfel_pin.controllers.parts import FittedDamping
+
+    robot = cached_robot("panda")
+    first = _inertia_controller(robot)
+    reordered = [p for p in first.parts if not isinstance(p, LayerCap | FittedDamping)]
+    late = RobustFEL(
+        robot,
+        dt=DT,
+        loop=Loop.exact(),
+        parts=[LayerCap(), *reordered[:1], FittedDamping(), *reordered[1:]],
+    )
+    circle = CircleTrajectory(robot)
+    q, v = np.asarray(circle.sample(0.0)[0]), np.zeros(robot.nv)
+    for k in range(20):
+        q_d, v_d, a_d = circle.sample(k * DT)
+        np.testing.assert_allclose(
+            late.step(k * DT, q, v, q_d, v_d, a_d),
+            first.step(k * DT, q, v, q_d, v_d, a_d),
+            rtol=1e-12,
+            atol=1e-12,
+        )
+        q = q + DT * v
+    caps = [next(p for p in c.parts if isinstance(p, LayerCap)).cap for c in (first, late)]
+    assert caps[0] == pytest.approx(caps[1], rel=1e-12)

@@ -144,11 +144,13 @@ class RobustFEL(SlotineLiController):
                 part.derive(self)
 
     def _start(self, q: FloatArray) -> None:
-        """The first step: the parts that need ``M(q0)`` get it."""
+        """The first step: the parts that need ``M(q0)`` get it; then every derived value
+        follows the gains they set, whatever their order."""
         M_start = self.robot.mass_matrix(q)  # (nv, nv) [kg m^2]
         for part in self._hooks["start"]:
             part.start(self, M_start)
         self.started = True
+        self._derive()
 
     def update(
         self,
