@@ -133,8 +133,8 @@ def robot_scales(
 #: The gain margin a raised light joint keeps to the damping limit: its scale is raised
 #: (towards 1e-3 of the heaviest) only while ``kappa dt m_i / M_ii <= damping dt / GAIN_MARGIN``.
 #: The learned model's ``M_hat Lambda edot`` (through ``a_r``) acts on the same joint's ``s``
-#: and grows when adaptation overestimates its inertia (pybullet's xArm 6 wrist: 20 times
-#: after 7 s), so the raised gain keeps the classical least gain margin, 2 (6 dB), for it.
+#: and grows when adaptation overestimates its inertia, so the raised gain keeps the
+#: classical least gain margin, 2 (6 dB), for it.
 #: Without delay ``damping dt = 1``: the share is at most 0.5.
 GAIN_MARGIN = 2.0
 
