@@ -127,14 +127,17 @@ def run(
     gains: str = "defaults",
     counts: int = COUNTS,
     norm: str = "default",
+    gamma_scale: float = 1.0,
 ) -> Cell:
     """One run of the loop of the module docstring, with encoders of ``counts`` per
-    revolution."""
+    revolution (and RobustFEL's ``Gamma`` ``gamma_scale`` times its default)."""
     robot = load_robot(arm)
     if gains == "derived":
         ctrl = derived_controller(controller, robot, dt, delay, cutoff, norm)
     else:
         ctrl = build(controller, robot, dt, None, norm)
+    if controller == "robust_fel" and gamma_scale != 1.0:
+        ctrl.Gamma = gamma_scale * ctrl.Gamma
     plant = Plant(robot, friction_v=FRICTION_V)
     traj = trajectory(robot)
     q_d, _, _ = traj.sample(0.0)
@@ -421,6 +424,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gains", choices=("defaults", "derived"), default="defaults")
     parser.add_argument("--norm", choices=tuple(PARTS), default="default", help="PARTS")
     parser.add_argument(
+        "--gamma-scale", type=float, default=1.0, help="RobustFEL's Gamma times this (> 0)"
+    )
+    parser.add_argument(
         "--counts", type=int, default=COUNTS, help="encoder counts per revolution (> 0)"
     )
     parser.add_argument("--out", type=Path, help="write the table (markdown) here")
@@ -465,6 +471,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.counts <= 0:
         parser.error(f"--counts must be > 0; got {args.counts}")
+    if not args.gamma_scale > 0:
+        parser.error(f"--gamma-scale must be > 0; got {args.gamma_scale}")
     controllers = tuple(c for c in args.controllers.split(",") if c)
     cells = []
     start = time.perf_counter()
@@ -476,7 +484,17 @@ def main(argv: list[str] | None = None) -> int:
             for delay in [int(d) for d in _floats(args.delays)]:
                 for cutoff in _floats(args.filters):
                     for name in controllers:
-                        c = run(arm, dt, delay, cutoff, name, args.gains, args.counts, args.norm)
+                        c = run(
+                            arm,
+                            dt,
+                            delay,
+                            cutoff,
+                            name,
+                            args.gains,
+                            args.counts,
+                            args.norm,
+                            args.gamma_scale,
+                        )
                         cells.append(c)
                         print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",
                               flush=True)  # fmt: skip
