@@ -3,27 +3,13 @@ fresh run of one arm gives its row (benchmarks/adaptation_rate.py, the exact loo
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
+from bench_scripts import script
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "benchmarks" / "results"
-
-
-def _script(name: str) -> ModuleType:
-    """A script of benchmarks/ as a module (by path: sys.path stays as it is)."""
-    spec = importlib.util.spec_from_file_location(
-        f"_bench_{name}", REPO / "benchmarks" / f"{name}.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
 
 
 def _rows(path: Path) -> dict[str, tuple[str, bool]]:
@@ -50,7 +36,7 @@ def test_the_counts_docs_state_are_the_tables() -> None:
     met_i = sum(met for _, met in inertia.values())
     assert f"on {met_d} of 10 registered arms" in math_md
     assert f"{met_i} of 10 arms then\n  meet 1e-3" in math_md
-    grid = _script("delay_grid")
+    grid = script("delay_grid")
     merged = {}
     names = ("a", "b", "inertia_a", "inertia_b")
     for name in names:
@@ -70,7 +56,7 @@ def test_the_counts_docs_state_are_the_tables() -> None:
     "norm, table", [("default", "adaptation_rate.md"), ("inertia", "adaptation_rate_inertia.md")]
 )
 def test_a_fresh_run_gives_the_xarm7_row(norm: str, table: str) -> None:
-    rate = _script("adaptation_rate")
+    rate = script("adaptation_rate")
     fresh = rate.per_period("xarm7", 1.0, (), norm)
     cells = ", ".join(f"{r:.2e}" for r in fresh)
     assert cells == _rows(RESULTS / table)["xarm7"][0]

@@ -5,17 +5,14 @@ written in this file with the public API only."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
 import warnings
 from collections import deque
 from collections.abc import Callable
-from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
+from bench_scripts import script
 
 from rfel_pin import ComputedTorque, Loop, Plant, Robot, RobustFEL
 from rfel_pin.exceptions import InvalidInput, LoopWarning, RfelError
@@ -141,23 +138,12 @@ def test_the_layer_cap_takes_what_k_d_leaves_of_the_loops_budget(
         assert ctrl.parts[0].cap == pytest.approx(expected, rel=1e-9), loop
 
 
-def _delay_grid() -> ModuleType:
-    """benchmarks/delay_grid.py as a module (by path: sys.path stays as it is)."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "delay_grid.py"
-    spec = importlib.util.spec_from_file_location("_bench_delay_grid", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_declared_delay_grid_is_what_docs_say_and_a_fresh_run_gives_its_row() -> None:
     """docs/sensing.md's delay-grid block is the summary of the two tables in
     benchmarks/results/, and a fresh run of one loop of them (the two-link arm at 500 Hz,
     4 periods of torque delay, a 100 Hz filter) gives that row's figures to their printed
     digits."""
-    grid = _delay_grid()
+    grid = script("delay_grid")
     doc = grid.SENSING_DOC.read_text(encoding="utf-8")
     assert grid.write_block(doc, grid.render_block()) == doc, (
         "docs/sensing.md's delay-grid block is stale: python benchmarks/delay_grid.py "

@@ -10,32 +10,20 @@ rows to 1e-6 relative.  The full regeneration is ``benchmarks/published.py paper
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import pytest
+from bench_scripts import script
 
 REPO = Path(__file__).resolve().parents[1]
 BENCH = REPO / "benchmarks"
 
 
-def _script(name: str) -> ModuleType:
-    """A script of benchmarks/ as a module (by path: sys.path stays as it is)."""
-    spec = importlib.util.spec_from_file_location(f"_bench_{name}", BENCH / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-monte_carlo = _script("monte_carlo")
-published = _script("published")
-saturation = _script("saturation")
+monte_carlo = script("monte_carlo")
+published = script("published")
+saturation = script("saturation")
 
 REL = 1e-6
 

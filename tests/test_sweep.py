@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from bench_scripts import script
 
 from rfel_pin import cli
 from rfel_pin.exceptions import InvalidInput, MissingDependency, UnknownName
@@ -260,20 +261,6 @@ REPO = Path(__file__).resolve().parent.parent
 STUDY_PLANT = paper_scenario(disturbance=False).with_(friction_v=0.5, friction_c=0.0)
 
 
-def _study_loop() -> Any:
-    """benchmarks/sensing_study.py as a module (by path: sys.path stays as it is)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "_bench_sensing_study", REPO / "benchmarks" / "sensing_study.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_sensing_sweep_gives_the_study_loops_figures() -> None:
     """A sweep over controllers and two deterministic sensings (encoder16; franka without its
     noise, jitter and ripple, so with its 1.6 ms actuator lag) gives the figures of the
@@ -290,7 +277,7 @@ def test_sensing_sweep_gives_the_study_loops_figures() -> None:
         duration=2.0,
         backend="serial",
     )
-    study = _study_loop()
+    study = script("sensing_study")
     assert [r["controller"] for r in res.rows] == ["RobustFEL"] * 2 + ["pd"] * 2  # as given
     for row, name in zip(res.rows, ["robust_fel"] * 2 + ["pd"] * 2, strict=True):
         ref = study.user_loop("twolink", row["sensing"], name, 2.0)
