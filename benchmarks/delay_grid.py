@@ -3,7 +3,7 @@
 The loop is written with the public API only (a :class:`~rfel_pin.Plant` advanced one control
 period at a time around :meth:`~rfel_pin.Controller.step`)::
 
-    q_m = encoder(q)                                   # 16-bit quantization
+    q_m = encoder(q)                                   # each joint's angle, 16-bit
     v_hat = low_pass(backward_difference(q_m), f)      # first-order, cutoff f [Hz]
     tau_cmd = controller.step(t, q_m, v_hat, q_d, v_d, a_d)
     tau = command of d periods ago                     # torque delay, zero at first
@@ -151,14 +151,16 @@ def run(
     q_prev: np.ndarray | None = None
     v_hat = np.zeros(robot.nv)
     sq, tv, prev, diverged = 0.0, 0.0, None, None
+    zero = robot.neutral()  # the encoders count each joint's angle from here
     for k in range(steps):
         t = k * dt
         q_d, v_d, a_d = traj.sample(t)
         if k >= first:
-            e = q_d - q
+            e = robot.difference(q, q_d)  # q_d (-) q, (nv,) [rad]
             sq += float(e @ e)
-        q_m = np.round(q / step) * step
-        raw = v_hat if q_prev is None else (q_m - q_prev) / dt
+        angle = robot.difference(zero, q)  # each joint's angle, (nv,) [rad]
+        q_m = robot.integrate(zero, np.round(angle / step) * step)  # the encoders' reading
+        raw = v_hat if q_prev is None else robot.difference(q_prev, q_m) / dt
         q_prev = q_m
         v_hat = v_hat + beta * (raw - v_hat)
         try:
@@ -477,9 +479,6 @@ def main(argv: list[str] | None = None) -> int:
     cells = []
     start = time.perf_counter()
     for arm in [a for a in args.arms.split(",") if a]:
-        if load_robot(arm).nq != load_robot(arm).nv:  # encoders count one angle per joint
-            print(f"{arm}: skipped, continuous joints (nq != nv)", flush=True)
-            continue
         for dt in _floats(args.dts):
             for delay in [int(d) for d in _floats(args.delays)]:
                 for cutoff in _floats(args.filters):
