@@ -27,7 +27,7 @@ def _rows(path: Path) -> dict[str, tuple[str, bool]]:
 
 def test_the_counts_docs_state_are_the_tables() -> None:
     """'on 5 of 10' with the default weight and '9 of 10' with the inertia weight, as the two
-    tables give them; and the delay grid's '9 of 270' TV misses of the inertia weight."""
+    tables give them; and the delay grid's TV misses of the inertia weight ('on 9 of 300 loops')."""
     math_md = (REPO / "docs" / "math.md").read_text(encoding="utf-8")
     default = _rows(RESULTS / "adaptation_rate.md")
     inertia = _rows(RESULTS / "adaptation_rate_inertia.md")
