@@ -60,3 +60,25 @@ def test_a_fresh_run_gives_the_xarm7_row(norm: str, table: str) -> None:
     fresh = rate.per_period("xarm7", 1.0, (), norm)
     cells = ", ".join(f"{r:.2e}" for r in fresh)
     assert cells == _rows(RESULTS / table)["xarm7"][0]
+
+
+def test_the_spreads_and_the_so101_figures_docs_quote() -> None:
+    """docs/math.md §9.8's spreads are a fresh ``spread()`` of each arm as rounded there, and
+    §10.4's SO-101 figures under the inertia weight are its Γ table's third periods."""
+    math_md = " ".join((REPO / "docs" / "math.md").read_text(encoding="utf-8").split())
+    rate = script("adaptation_rate")
+    quoted = {"twolink": "3.1", "ur3": "7", "ur5": "7", "ur10": "17", "kinova": "17",
+              "z1": "26", "panda": "29", "so101": "40", "xarm7": "55"}  # fmt: skip
+    for arm, text in quoted.items():
+        digits = len(text.split(".")[1]) if "." in text else 0
+        assert f"{rate.spread(arm):.{digits}f}" == text, arm
+    assert "3.1 on the two-link arm, 7 on the UR3 and UR5, 17 on the UR10 and Kinova" in math_md
+    rows = {}
+    table = (RESULTS / "adaptation_rate_so101_inertia.md").read_text(encoding="utf-8")
+    for line in table.splitlines():
+        cols = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cols) == 4 and cols[0] == "so101":
+            rows[cols[1]] = float(cols[2].split(", ")[2])
+    assert f"Γ×9 gives {rows['9']:.1e}".replace("e-04", "e-4") in math_md
+    assert f"Γ×3 {rows['3']:.2e}".replace("e-03", "e-3") in math_md
+    assert f"The SO-101 reaches {rows['1']:.2e}".replace("e-03", "e-3") in math_md
