@@ -24,6 +24,7 @@ import math
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -42,6 +43,11 @@ from rfel_pin.exceptions import RfelError
 DURATION = 6.0
 
 
+def _circle(robot: Any) -> CircleTrajectory:
+    """The paper's circle on the two-link arm, the arm's default circle elsewhere."""
+    return CircleTrajectory.paper(robot) if robot.name == "twolink" else CircleTrajectory(robot)
+
+
 def per_period(
     name: str, gamma_scale: float = 1.0, without: tuple[str, ...] = (), norm: str = "default"
 ) -> list[float]:
@@ -50,7 +56,7 @@ def per_period(
     parts less those named in ``without``, and ``WeightedNorm(P=norm)`` unless ``norm`` is
     ``"default"``."""
     robot = load_robot(name)
-    circle = CircleTrajectory.paper(robot) if name == "twolink" else CircleTrajectory(robot)
+    circle = _circle(robot)
     period = circle.period or 2.0  # a circle always has its period
     duration = max(DURATION, 3 * period)
     scenario = Scenario(
@@ -87,7 +93,7 @@ def spread(name: str) -> float:
     the exact loop, ``q0`` the circle's start: how much slower the capped layer moves the
     slowest mode of ``s`` than the fastest (docs/math.md §9.8)."""
     robot = load_robot(name)
-    circle = CircleTrajectory.paper(robot) if name == "twolink" else CircleTrajectory(robot)
+    circle = _circle(robot)
     M = robot.mass_matrix(circle.sample(0.0)[0])
     P = RobustFEL(robot, dt=1e-3, loop=Loop.exact()).P
     L_inv = np.linalg.inv(np.linalg.cholesky(M))
