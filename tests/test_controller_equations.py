@@ -191,7 +191,7 @@ def test_full_matrix_gains_equal_the_equations(cached_robot: Callable[[str], Rob
         basis=basis,
         Lambda=spd(20.0, n),
         K_D=spd(5.0, n),
-        Gamma=spd(float(probe.Gamma), basis.p),
+        Gamma=spd(float(np.linalg.eigvalsh(probe.Gamma).max()), basis.p),
         parts=replace(DEFAULT_PARTS, WeightedNorm(spd(1.0, n))),
     )
     assert _run_side_by_side(ctrl, _inputs(robot, 100, seed=1)) < 1e-10
@@ -211,7 +211,7 @@ def test_gains_changed_between_steps_take_effect(cached_robot: Callable[[str], R
     steps takes effect: the torques follow the equations with the new values."""
     robot = cached_robot("panda")
     ctrl = RobustFEL(robot, dt=1e-3, loop=Loop.exact())
-    lam, kd, gamma = ctrl.Lambda.copy(), ctrl.K_D.copy(), float(ctrl.Gamma)
+    lam, kd, gamma = ctrl.Lambda.copy(), ctrl.K_D.copy(), np.array(ctrl.Gamma)
     edits = {
         10: lambda c: setattr(c, "K_D", 2.0 * kd),
         20: lambda c: setattr(c, "Lambda", 0.5 * lam),

@@ -79,7 +79,7 @@ def _v22(ctrl: Any, m: np.ndarray, theta: np.ndarray, q: Any, v: Any, q_d: Any, 
     return float(
         0.5 * s @ m @ s
         + e @ lam @ kd @ e
-        + 0.5 * tt @ tt / float(ctrl.Gamma)
+        + 0.5 * tt @ np.linalg.solve(_mat(ctrl.Gamma, len(tt)), tt)
         + 0.5 * ctrl.a_hat @ ctrl.a_hat / float(ctrl.gamma)
         + ctrl.Phi / float(ctrl.alpha)
     )
@@ -88,7 +88,7 @@ def _v22(ctrl: Any, m: np.ndarray, theta: np.ndarray, q: Any, v: Any, q_d: Any, 
 def _v32(ctrl: Any, m: np.ndarray, theta: np.ndarray, q: Any, v: Any, q_d: Any, v_d: Any) -> float:
     s = (v_d - v) + _mat(ctrl.Lambda, 2) @ (q_d - q)
     tt = theta - ctrl.theta_hat
-    return float(0.5 * s @ m @ s + 0.5 * tt @ tt / float(ctrl.Gamma))
+    return float(0.5 * s @ m @ s + 0.5 * tt @ np.linalg.solve(_mat(ctrl.Gamma, len(tt)), tt))
 
 
 @pytest.mark.parametrize(("cls", "formula"), [(RobustFEL, _v22), (AdaptiveFEL, _v32)])

@@ -89,7 +89,7 @@ def test_declare_loop_keeps_the_gains_assigned_since_construction(
     built = RobustFEL(robot, dt=DT, loop=Loop.exact())
     assert ctrl.alpha == 3.0 and np.allclose(ctrl.Lambda, 12.0 * np.eye(robot.nv))
     np.testing.assert_array_equal(ctrl.K_D, built.K_D)
-    assert ctrl.Gamma == built.Gamma
+    np.testing.assert_array_equal(ctrl.Gamma, built.Gamma)
 
 
 def test_declare_loop_refuses_a_declared_or_running_controller(

@@ -110,7 +110,7 @@ def test_adaptive_fel_weight_leak_pulls_towards_theta0(
     q_d, v, v_d, a_d = q + 0.02, np.array([0.1, -0.2]), np.array([0.3, 0.1]), np.array([1.0, 0.5])
     e, e_dot, s, v_r, a_r = ctrl.reference_signals(q, v, q_d, v_d, a_d)
     Y = ctrl.basis.slotine_li(q, v, v_r, a_r)
-    expected = ctrl.theta_hat + 1e-3 * ctrl.Gamma * (Y.T @ s - 0.5 * offset)
+    expected = ctrl.theta_hat + 1e-3 * ctrl.Gamma @ (Y.T @ s - 0.5 * offset)
     ctrl.step(0.0, q, v, q_d, v_d, a_d)
     np.testing.assert_allclose(ctrl.theta_hat, expected, rtol=1e-12, atol=1e-14)
 

@@ -56,12 +56,13 @@ def test_paper_scenario_robust_fel_beats_computed_torque(twolink, circle) -> Non
 
 
 def test_phi8_ablation_robust_fel_beats_classic_fel(twolink, circle) -> None:
-    """Table 1 without phi_8: RobustFEL's error <= 1/5 of classic FEL's (both from zero weights)."""
+    """Table 1 without phi_8: RobustFEL's error <= 1/3 of classic FEL's (both from zero weights;
+    3.7x in the paper table)."""
     sc = paper_scenario()
     kw = {"basis": "table1-no-phi8", "theta0": "zero"}
     rfel = _run(twolink, RobustFEL(twolink, dt=sc.dt, **kw), circle, sc).metrics()
     fel = _run(twolink, FEL(twolink, dt=sc.dt, **kw), circle, sc).metrics()
-    assert rfel["rms_cart_last"] <= fel["rms_cart_last"] / 5
+    assert rfel["rms_cart_last"] <= fel["rms_cart_last"] / 3
 
 
 def test_phi8_omission_degrades_classic_fel(twolink, circle) -> None:
@@ -132,14 +133,15 @@ def test_theorem2_filtered_error_within_ultimate_bound(twolink, circle) -> None:
 
 def test_sigma_modification_keeps_estimates_bounded(twolink, circle) -> None:
     """300 s of persistent disturbance: with sigma > 0 a_hat and the weights stay bounded; with
-    sigma = 0 the bound estimate keeps drifting upward (the drift is printed)."""
+    sigma = 0 and without the noise band's dead zone (the paper's law (21) with noise), the
+    bound estimate keeps drifting upward (the drift is printed)."""
     sc = paper_scenario().with_(noise_std=0.5)
 
     def run(sigma: float, duration: float):
         if sigma:
             parts = replace(DEFAULT_PARTS, BoundLeak(sigma), WeightLeak(sigma))
         else:
-            parts = without(DEFAULT_PARTS, BoundLeak, WeightLeak)
+            parts = without(DEFAULT_PARTS, BoundLeak, WeightLeak, NoiseBand)
         ctrl = RobustFEL(twolink, dt=1e-3, parts=parts)
         return simulate(twolink, ctrl, circle, duration, scenario=sc, record_every=100), ctrl
 

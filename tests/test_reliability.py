@@ -279,11 +279,14 @@ def test_saturation_recovers_without_wind_up(twolink: Robot, circle: CircleTraje
     assert result.t[saturated].max() < 1.0, "and leave saturation within a second"
     m = result.metrics()
     assert m["rms_cart_last"] < 1e-3  # below 1 mm over the last period
-    theta0 = float(np.linalg.norm(ctrl.theta0))
-    assert result.weight_norm.max() < 1.5 * theta0
+    true = np.array(ctrl.theta0, dtype=float)  # the plant's parameters: the URDF's, and
+    true[list(ctrl.basis.groups["viscous"])] = 2.0  # its friction
+    true[list(ctrl.basis.groups["coulomb"])] = 1.5
+    scale = float(np.linalg.norm(true))
+    assert result.weight_norm.max() < 1.5 * scale
 
     _, wound_up = _saturating_run(twolink, circle, NoFreeze, **PAPER_LAW)
-    assert wound_up.weight_norm.max() > 100 * theta0
+    assert wound_up.weight_norm.max() > 100 * scale
     assert wound_up.metrics()["rms_cart_last"] > 100 * m["rms_cart_last"]
     assert np.abs(wound_up.tau).max() <= LIMIT + 1e-12
 

@@ -48,7 +48,7 @@ def _paper_step(state: dict, gains: dict, robot: Robot, row: tuple) -> np.ndarra
     outer = rho * ns > state["Phi"]  # (19): outside the boundary layer
     tau_r = rho * s / ns if outer else rho**2 * s / state["Phi"]
     tau = K_D @ s + Y @ state["theta"] + tau_r
-    state["theta"] = state["theta"] + gains["dt"] * Gamma * (Y.T @ s)
+    state["theta"] = state["theta"] + gains["dt"] * Gamma @ (Y.T @ s)  # Gamma: (p, p)
     state["a"] = state["a"] + gains["dt"] * gains["gamma"] * ns * Y_rho
     state["Phi"] = state["Phi"] * math.exp(-gains["alpha"] * gains["dt"])
     return tau

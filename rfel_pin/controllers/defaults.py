@@ -21,10 +21,12 @@ from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10
 * ``Lambda = lambda I``, ``lambda`` the budget's (``min(40, 0.1 / dt)`` on an exact loop);
 * ``P = diag(m) / max(m)`` — the weight of the norm of the robust term
   (:class:`~rfel_pin.controllers.parts.WeightedNorm`);
-* ``Gamma = g_theta I`` with ``g_theta = (kappa / 3)^2 / lambda_max(M^-1 G)`` where ``G`` is
-  the Gram matrix ``sum Y Y^T`` of the basis at ``q_ref`` for gravity and unit accelerations:
-  the adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s`` then
-  oscillates at about ``kappa / 3``, the budget's adaptation frequency, on any arm;
+* ``Gamma = c F^+``, ``F = sum_j Y_j^T M_j^-1 Y_j`` the basis's Gram weighted by the inverse
+  inertia over the sampled poses at gravity, unit accelerations and unit velocities, ``c`` such
+  that the adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s``
+  oscillates at most at ``kappa / 3``, the budget's adaptation frequency, at every sampled
+  state (:func:`default_adaptation_gain`): every excited direction is scaled by the inertia
+  it moves, not by the lightest joint's;
 * ``tau_scale = max_q ||g(q)||_inf`` over seeded configurations [N m] — the torque scale
   for the robust bound's adaptation rate ``gamma``.
 """
@@ -53,6 +55,7 @@ class RobotScales:
         lam: ``Lambda`` scalar [1/s].
         tau_scale: gravity torque scale [N m].
         mass_samples: ``M(q)`` at the configurations the scales were taken from.
+        poses: those configurations, ``(nq,)`` each.
         bandwidth: the budget's ``kappa`` [1/s], before a coupled ``M`` lowered it;
             ``nan``: not given.
         coupling: ``A``, the median over ``mass_samples`` of ``lambda_max(M^-1 diag m)``
@@ -66,6 +69,7 @@ class RobotScales:
     lam: float
     tau_scale: float
     mass_samples: tuple[FloatArray, ...] = ()
+    poses: tuple[FloatArray, ...] = ()
     bandwidth: float = float("nan")
     coupling: float = 1.0
     damping: float = float("inf")
@@ -124,6 +128,7 @@ def robot_scales(
         lam=bw.lam,
         tau_scale=tau_scale,
         mass_samples=masses,
+        poses=tuple(qs),
         bandwidth=bw.kappa,
         coupling=coupling,
         damping=bw.damping,
@@ -217,25 +222,60 @@ def default_adaptation_gain(
     robot: Robot,
     basis: Basis,
     scales: RobotScales,
-    q_ref: FloatArray | None = None,
     kappa: float | None = None,
-) -> float:
-    """Scalar ``Gamma`` making the adaptation loop oscillate near ``kappa / 3`` (module doc);
-    ``kappa`` defaults to ``scales.kappa``, the bandwidth of the diagonal ``K_D``."""
-    q = robot.neutral() if q_ref is None else np.asarray(q_ref, dtype=float)
-    n = robot.nv
+) -> FloatArray:
+    """``Gamma`` (p x p, SPD) that puts the adaptation loop's fastest mode at ``kappa / 3`` on
+    every direction of the parameters that the sampled states excite (docs/math.md §10.4).
+
+    Per frozen state the loop ``M sdot = -K_D s + Y theta_tilde``,
+    ``theta_tilde_dot = -Gamma Y^T s`` is an oscillator whose squared frequencies are the
+    eigenvalues of ``A Gamma A^T``, ``A = L^T Y`` with ``M^-1 = L L^T``.  With the
+    inverse-inertia-weighted Gram ``F = sum_j A_j^T A_j`` over the sampled states ``j`` and
+    ``Gamma = c F^+``, every sampled state has ``A_j F^+ A_j^T <= I`` (since
+    ``F >= A_j^T A_j``): ``c = (kappa / 3)^2 / max_j lambda_max(A_j F^+ A_j^T)`` puts the
+    fastest sampled mode at ``kappa / 3`` exactly, while each direction is scaled by the
+    inertia it moves instead of the lightest joint's.  The sampled states (:func:`regressor_samples`)
+    are the poses of ``scales`` at gravity only, at each unit acceleration and at each unit
+    velocity.  Directions no sampled state excites (``F``'s null space, to rounding) get the
+    least gain of the excited ones.  ``kappa`` defaults to ``scales.kappa``, the bandwidth of
+    the diagonal ``K_D``.
+    """
+    kappa = scales.kappa if kappa is None else kappa
+    weighted = []  # A_j = L^T Y_j, (nv, p) each, with M^-1 = L L^T at the sample's pose
+    for q, m in zip(scales.poses, scales.mass_samples, strict=True):
+        lower = np.linalg.cholesky(np.linalg.inv(m))
+        weighted += [lower.T @ y for y in regressor_samples(basis, q)]
+    gram = sum(a.T @ a for a in weighted)  # F, (p, p) [1/(kg m^2) x regressor units^2]
+    w, u = np.linalg.eigh(gram)
+    excited = w > w.max() * EXCITED**2  # singular values of the stacked A_j above EXCITED
+    pinv = (u[:, excited] / w[excited]) @ u[:, excited].T  # F^+ on the excited directions
+    leverage = max(float(np.linalg.eigvalsh(a @ pinv @ a.T).max()) for a in weighted)
+    c = (kappa / 3.0) ** 2 / leverage
+    least = c / float(w[excited].max())  # the excited directions' least gain
+    gamma = c * pinv + least * (u[:, ~excited] @ u[:, ~excited].T)
+    return 0.5 * (gamma + gamma.T)
+
+
+#: The least singular value, relative to the largest, of the stacked weighted regressors
+#: ``A_j`` along which :func:`default_adaptation_gain` normalizes a direction.  A URDF prints
+#: its axes, origins and inertias to about four significant digits, so a direction that the
+#: sampled states move by less than 1e-4 of the most-moved one is within the rounding of the
+#: robot's description: it keeps the least gain instead of a gain up to 1e8 times larger.
+EXCITED = 1e-4
+
+
+def regressor_samples(basis: Basis, q: FloatArray) -> list[FloatArray]:
+    """``Y_SL`` at ``q`` (each ``(nv, p)``) at gravity only, ``Y(q, 0, 0, 0)``, and the
+    parts that each unit acceleration ``e_k`` and each unit velocity ``v = v_r = e_k`` add to
+    it: the states whose modes :func:`default_adaptation_gain` normalizes."""
+    n = basis.n
     zero = np.zeros(n)
     y_g = basis.slotine_li(q, zero, zero, zero).copy()
-    gram = y_g @ y_g.T
-    for k in range(n):
-        a = np.zeros(n)
-        a[k] = 1.0
-        y_k = basis.slotine_li(q, zero, zero, a) - y_g
-        gram += y_k @ y_k.T
-    m_inv = np.linalg.inv(robot.mass_matrix(q))
-    lam_max = float(np.max(np.abs(np.linalg.eigvals(m_inv @ gram))))
-    kappa = scales.kappa if kappa is None else kappa
-    return (kappa / 3.0) ** 2 / max(lam_max, 1e-12)
+    samples = [y_g]
+    for k in np.eye(n):
+        samples.append(basis.slotine_li(q, zero, zero, k) - y_g)
+        samples.append(basis.slotine_li(q, k, k, zero) - y_g)
+    return samples
 
 
 def _require_positive_definite(robot: Robot, masses: tuple[FloatArray, ...]) -> None:

@@ -73,7 +73,7 @@ class LearningController(Controller):
             )
         return check.vector("theta0", theta0, p).copy()
 
-    def _default_gamma(self) -> float:
+    def _default_gamma(self) -> FloatArray:
         return default_adaptation_gain(self.robot, self.basis, self.scales)
 
     def reset(self) -> None:
