@@ -283,6 +283,7 @@ def test_saturation_recovers_without_wind_up(twolink: Robot, circle: CircleTraje
     true[list(ctrl.basis.groups["viscous"])] = 2.0  # its friction
     true[list(ctrl.basis.groups["coulomb"])] = 1.5
     scale = float(np.linalg.norm(true))
+    assert f"{scale:.2f}" == "4.53"  # docs/robustness.md section 3 quotes it
     assert result.weight_norm.max() < 1.5 * scale
 
     _, wound_up = _saturating_run(twolink, circle, NoFreeze, **PAPER_LAW)

@@ -165,8 +165,11 @@ class RobustFEL(SlotineLiController):
         if not self.started:
             self._start(q)
         hooks = self._hooks
+        q_c, v_c = q_d, v_d  # the desired point the measured state is compared with
+        for part in hooks["reference"]:
+            q_c, v_c = part.reference(self, q_d, v_d, a_d)
         # filtered error and reference signals, each (nv,): s [rad/s], v_r, a_r
-        e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_d, v_d, a_d)
+        e, e_dot, s, v_r, a_r = self.reference_signals(q, v, q_c, v_c, a_d)
         band = 0.0  # the noise band of s [rad/s]
         for part in hooks["band"]:
             band = part.band(self, s)

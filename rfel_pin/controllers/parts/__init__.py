@@ -19,12 +19,14 @@ from .hybrid_damping import HybridDamping, damping_share
 from .layer_cap import LayerCap, inverse_inertia
 from .leaks import BoundLeak, WeightLeak
 from .loop_watch import LoopWatch
+from .matched_lag import MatchedLag
 from .noise_band import NoiseBand
 from .saturation import SaturationFreeze
 from .weighted_norm import WeightedNorm
 
 #: The default parts of :class:`~rfel_pin.controllers.RobustFEL`, in the order they act.
 DEFAULT_PARTS: tuple[Part, ...] = (
+    MatchedLag(),
     WeightedNorm(),
     FittedDamping(),
     LayerCap(),
@@ -65,6 +67,7 @@ __all__ = [
     "HybridDamping",
     "LayerCap",
     "LoopWatch",
+    "MatchedLag",
     "NoiseBand",
     "Part",
     "Point",

@@ -8,6 +8,7 @@ numbers are the paper's equations)::
     reset(ctrl)                       ctrl.reset(): forget the state kept over a run
     start(ctrl, M_start)              at the first step, M_start = M(q0) [kg m^2] (nv, nv)
     derive(ctrl)                      when a gain changes (after the first step)
+    reference(ctrl, q_d, v_d, a_d)    the desired point (10)'s errors compare the state with
     norm(ctrl) -> P                   the weight of the norm of s in (19), (21): ||s||_P
     band(ctrl, s) -> float            the noise band of s [rad/s] (0 without such a part)
     regressor(ctrl, x) -> Y           where (20)'s Y is evaluated (default Y_SL(q, v, v_r, a_r))
@@ -41,6 +42,7 @@ HOOKS = (
     "reset",
     "start",
     "derive",
+    "reference",
     "norm",
     "band",
     "regressor",
@@ -82,6 +84,13 @@ class Part:
 
     def reset(self, ctrl: RobustFEL) -> None:
         """Forget the state kept over a run (called by ``ctrl.reset()``)."""
+
+    def reference(
+        self, ctrl: RobustFEL, q_d: FloatArray, v_d: FloatArray, a_d: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """The desired position and velocity that the errors of (10) compare the measured
+        state with (the desired point itself by default)."""
+        raise NotImplementedError
 
     def norm(self, ctrl: RobustFEL) -> FloatArray:
         """The weight ``P`` (nv, nv) of the norm of ``s``."""

@@ -1,0 +1,125 @@
+"""The default adaptation gain (docs/math.md §10.4, (L8)): ``Gamma = c F^+``.
+
+The oracles are written here from the loop they describe, not taken from the library: the
+adaptation loop ``M sdot = -K_D s + Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s`` at a
+frozen state has squared frequencies ``eig(M^-1 Y Gamma Y^T)`` (numpy's general eigenvalues
+of that product, no Cholesky factor), with ``M`` from Pinocchio's CRBA and ``Y`` from the
+regressor at the state's ``(q, v, v_r = v, a_r)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rfel_pin import RobustFEL, list_robots
+from rfel_pin.robot import Robot
+
+ARMS = list_robots()
+
+
+def mass(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """``M(q)`` from Pinocchio's CRBA (its upper triangle, mirrored)."""
+    m = pin.crba(robot.model, robot.model.createData(), q)
+    return np.triu(m) + np.triu(m, 1).T
+
+
+def frequency(m: np.ndarray, y: np.ndarray, gamma: np.ndarray) -> float:
+    """The adaptation loop's fastest frequency [1/s]: ``sqrt max |eig(M^-1 Y Gamma Y^T)|``."""
+    return float(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(m, y @ gamma @ y.T))).max()))
+
+
+def kappa_of(ctrl: RobustFEL) -> float:
+    """The bandwidth the default Gamma is taken at (§9.9: the budget's on a coupled arm)."""
+    sc = ctrl.scales
+    return sc.bandwidth if sc.coupled else sc.kappa
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_the_fastest_sampled_mode_is_a_third_of_kappa(
+    cached_robot: Callable[[str], Robot], name: str
+) -> None:
+    """Gamma is symmetric positive definite, and over the sampled states (each pose at
+    gravity, and each unit acceleration and unit velocity added) the adaptation loop's
+    fastest frequency is kappa / 3, reached on one of them."""
+    robot = cached_robot(name)
+    ctrl = RobustFEL(robot, dt=1e-3)
+    gamma = np.asarray(ctrl.Gamma)
+    assert gamma.shape == (ctrl.basis.p, ctrl.basis.p)
+    np.testing.assert_allclose(gamma, gamma.T, rtol=0, atol=1e-12 * np.abs(gamma).max())
+    assert np.linalg.eigvalsh(gamma).min() > 0
+    n, worst, zero = robot.nv, 0.0, np.zeros(robot.nv)
+    for q in ctrl.scales.poses:
+        m = mass(robot, q)
+        y_g = np.array(ctrl.basis.slotine_li(q, zero, zero, zero))
+        worst = max(worst, frequency(m, y_g, gamma))
+        for e in np.eye(n):  # what a unit acceleration, or a unit velocity, adds to gravity
+            worst = max(worst, frequency(m, ctrl.basis.slotine_li(q, zero, zero, e) - y_g, gamma))
+            worst = max(worst, frequency(m, ctrl.basis.slotine_li(q, e, e, zero) - y_g, gamma))
+    assert worst == pytest.approx(kappa_of(ctrl) / 3, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_off_the_samples_the_fastest_mode_stays_within_five_times(
+    cached_robot: Callable[[str], Robot], name: str
+) -> None:
+    """At 60 seeded states off the samples (random pose, unit-norm velocity and acceleration,
+    with gravity) the fastest frequency stays below 5 kappa / 3 (docs/math.md: 1.7 to 4.6)."""
+    robot = cached_robot(name)
+    ctrl = RobustFEL(robot, dt=1e-3)
+    rng = np.random.default_rng(123)
+    worst = 0.0
+    for _ in range(60):
+        q = robot.random_configuration(rng)
+        v, a = (x / np.linalg.norm(x) for x in rng.standard_normal((2, robot.nv)))
+        y = np.array(ctrl.basis.slotine_li(q, v, v, a))
+        worst = max(worst, frequency(mass(robot, q), y, np.asarray(ctrl.Gamma)))
+    ratio = worst / (kappa_of(ctrl) / 3)
+    print(f"{name}: fastest off the samples {ratio:.2f} x kappa/3")
+    assert 1.0 < ratio < 5.0
+
+
+def test_every_joint_adapts_faster_than_with_a_scalar_gain(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """On the UR10 (a heavy shoulder, a light wrist), at the neutral pose under each unit
+    acceleration, the slowest joint's own mode ``sqrt(e_i^T M^-1 Y Gamma Y^T e_i)`` is faster
+    with the default than with the scalar gain that puts the same fastest mode at kappa / 3
+    (written here: ``(kappa/3)^2 / max eig(M^-1 Y Y^T)`` over the same states)."""
+    robot = cached_robot("ur10")
+    ctrl = RobustFEL(robot, dt=1e-3)
+    q, n = robot.neutral(), robot.nv
+    m = mass(robot, q)
+    zero = np.zeros(n)
+    y_g = np.array(ctrl.basis.slotine_li(q, zero, zero, zero))
+    ys = [np.array(ctrl.basis.slotine_li(q, zero, zero, e)) - y_g for e in np.eye(n)]
+    top = max(np.abs(np.linalg.eigvals(np.linalg.solve(m, y @ y.T))).max() for y in ys)
+    scalar = (kappa_of(ctrl) / 3) ** 2 / top
+
+    def slowest_joint(gamma: np.ndarray) -> float:
+        """The least over joints of the joint's fastest own mode over the states [1/s]."""
+        rates = [np.sqrt(np.abs(np.diag(np.linalg.solve(m, y @ gamma @ y.T)))) for y in ys]
+        return float(np.max(rates, axis=0).min())
+
+    default, plain = slowest_joint(np.asarray(ctrl.Gamma)), slowest_joint(scalar * np.eye(ctrl.basis.p))
+    print(f"UR10 slowest joint: {default:.3g} /s with the default, {plain:.3g} /s scalar")
+    assert default > 3 * plain
+
+
+def test_a_direction_within_the_urdfs_rounding_gets_the_least_gain(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """The SO-101's first link's ``m c_x`` is moved by the sampled states at about 4e-7 of the
+    most-moved direction (below EXCITED): its gain is the least of Gamma's eigenvalues, not
+    the inverse of its tiny excitation."""
+    robot = cached_robot("so101")
+    ctrl = RobustFEL(robot, dt=1e-3)
+    w, u = np.linalg.eigh(np.asarray(ctrl.Gamma))
+    column = ctrl.basis.names.index("shoulder_link.mcx")
+    weight = u[column] ** 2  # how much of each eigenvector lies on that column
+    gain_on_column = float(weight @ w)  # e_c^T Gamma e_c
+    print(f"SO-101 m c_x: gain {gain_on_column:.3g}, Gamma's eigenvalues {w.min():.3g}..{w.max():.3g}")
+    assert gain_on_column < 10 * w.min()
