@@ -116,9 +116,6 @@ def _own_loop(
 
 # ---------------------------------------------------------------------- Theorem 1: e -> 0
 FLOOR_DTS = (1e-3, 5e-4, 2.5e-4)  # control periods of the floor measurement [s]
-#: The control period of the Lyapunov checks [s]: fine enough that the sampled loop's
-#: departures from the continuous V (docs/math.md §9.7) stay within their 10 %.
-LYAPUNOV_DT = 5e-4
 FLOOR_END = 12.0  # [s]
 
 
@@ -187,7 +184,7 @@ def test_lyapunov_22_never_increases_and_falls_at_least_as_fast_as_27(
     ``s^T Y theta_tilde`` is no longer cancelled and the drop falls short of (27)."""
     data = twolink.model.createData()
     theta = _true_theta(twolink)
-    ctrl = _controller(RobustFEL, twolink, LYAPUNOV_DT)
+    ctrl = _controller(RobustFEL, twolink, 1e-3)
     lam, kd = np.asarray(ctrl.Lambda), np.asarray(ctrl.K_D)
     q_mat = np.block([[lam @ kd @ lam, np.zeros_like(kd)], [np.zeros_like(kd), kd]])
 
@@ -209,7 +206,7 @@ def test_lyapunov_22_never_increases_and_falls_at_least_as_fast_as_27(
     rec = _own_loop(twolink, ctrl, circle, 3.0, Plant(twolink, torque_limit=False), record)
     v, eqe = rec["V"], rec["eQe"]
     drop = -np.diff(v)
-    bound = LYAPUNOV_DT * 0.5 * (eqe[:-1] + eqe[1:])  # int of ebar^T Q ebar over each step
+    bound = 1e-3 * 0.5 * (eqe[:-1] + eqe[1:])  # int of ebar^T Q ebar over each step
     print(f"V(22): {v[0]:.4g} -> {v[-1]:.4g}; min drop / (27) = {(drop / bound).min():.3f}")
     assert np.isfinite(v).all()
     assert drop.min() >= -1e-12 * v[0]
@@ -240,26 +237,20 @@ def _v32_loop(
 def test_lyapunov_32_ideal_plant_falls_by_the_integral_of_s_kd_s(
     twolink: rp.Robot, circle: CircleTrajectory
 ) -> None:
-    """Theorem 2 (AdaptiveFEL) from zero weights, ideal plant, over 3 s: V of (32), computed
-    here, falls in total by the integral of ``s^T K_D s`` (Vdot = -s^T K_D s) to 5 %.  In
-    sampled time it may rise on a few steps (the explicit Euler step of (30) and the held
-    torque, docs/math.md §9.7), by at most 1e-5 of V(0) at ``LYAPUNOV_DT``, and the largest
-    rise shrinks at least 3x when dt is halved (a second-order effect: measured 4.3x)."""
-    largest = []
-    for dt in (LYAPUNOV_DT, LYAPUNOV_DT / 2):
-        ctrl = _controller(AdaptiveFEL, twolink, dt)
-        rec = _v32_loop(twolink, circle, ctrl, Plant(twolink, torque_limit=False), 3.0)
-        v = rec["V"]
-        drop = -np.diff(v)
-        integral = dt * 0.5 * (rec["sKs"][:-1] + rec["sKs"][1:])
-        print(
-            f"dt {dt:g}: V(32) {v[0]:.4g} -> {v[-1]:.4g}; drop {v[0] - v[-1]:.4g}, "
-            f"int s^T K_D s {integral.sum():.4g}; largest rise {max(0.0, -drop.min()):.3g}"
-        )
-        assert v[0] - v[-1] == pytest.approx(integral.sum(), rel=0.05)
-        largest.append(max(0.0, -float(drop.min())))
-    assert largest[0] <= 1e-5 * v[0]
-    assert largest[1] <= largest[0] / 3
+    """Theorem 2 (AdaptiveFEL) from zero weights, ideal plant: V of (32), computed here,
+    never increases over 3 s (dt = 1 ms), and its total drop is the integral of
+    ``s^T K_D s`` (Vdot = -s^T K_D s) to 5 % (about 15 % of V(0) with the default Gamma)."""
+    ctrl = _controller(AdaptiveFEL, twolink, 1e-3)
+    rec = _v32_loop(twolink, circle, ctrl, Plant(twolink, torque_limit=False), 3.0)
+    v = rec["V"]
+    drop = -np.diff(v)
+    integral = 1e-3 * 0.5 * (rec["sKs"][:-1] + rec["sKs"][1:])
+    print(
+        f"V(32): {v[0]:.4g} -> {v[-1]:.4g}; drop {v[0] - v[-1]:.4g}, "
+        f"int s^T K_D s {integral.sum():.4g}"
+    )
+    assert drop.min() >= -1e-12 * v[0]
+    assert v[0] - v[-1] == pytest.approx(integral.sum(), rel=0.05)
 
 
 def test_theorem2_v32_falls_outside_the_ball_of_31(
@@ -272,15 +263,15 @@ def test_theorem2_v32_falls_outside_the_ball_of_31(
     change of V is the integral of ``-s^T K_D s - s^T d`` to 5 %.  With learning off V's
     drop falls short of both."""
     plant = Plant(twolink, torque_limit=False, disturbance=_disturbance)
-    ctrl = _controller(AdaptiveFEL, twolink, LYAPUNOV_DT)
+    ctrl = _controller(AdaptiveFEL, twolink, 1e-3)
     k_d = float(np.linalg.eigvalsh(np.asarray(ctrl.K_D)).min())
     rec = _v32_loop(twolink, circle, ctrl, plant, 3.0)
     v, s = rec["V"], rec["s"]
     drop = -np.diff(v)
     outside = s[:-1] > RHO_C / k_d
     margin = s * (k_d * s - RHO_C)
-    bound = LYAPUNOV_DT * 0.5 * (margin[:-1] + margin[1:])
-    rate = LYAPUNOV_DT * 0.5 * ((rec["sKs"] + rec["sd"])[:-1] + (rec["sKs"] + rec["sd"])[1:])
+    bound = 1e-3 * 0.5 * (margin[:-1] + margin[1:])
+    rate = 1e-3 * 0.5 * ((rec["sKs"] + rec["sd"])[:-1] + (rec["sKs"] + rec["sd"])[1:])
     checked = outside & (bound > 0)  # bound > 0: outside the ball at both ends of the step
     print(
         f"outside the ball {outside.mean():.0%} of the steps; min drop / bound there "

@@ -224,43 +224,65 @@ def default_adaptation_gain(
     scales: RobotScales,
     kappa: float | None = None,
 ) -> FloatArray:
-    """``Gamma`` (p x p, SPD) that puts the adaptation loop's fastest mode at ``kappa / 3`` on
-    every direction of the parameters that the sampled states excite (docs/math.md §10.4).
+    """``Gamma`` (p x p, SPD) that scales each body's parameters by the inertia they move and
+    puts the adaptation loop's fastest sampled mode at ``kappa / 3`` (docs/math.md §10.4).
 
     Per frozen state the loop ``M sdot = -K_D s + Y theta_tilde``,
     ``theta_tilde_dot = -Gamma Y^T s`` is an oscillator whose squared frequencies are the
     eigenvalues of ``A Gamma A^T``, ``A = L^T Y`` with ``M^-1 = L L^T``.  With the
-    inverse-inertia-weighted Gram ``F = sum_j A_j^T A_j`` over the sampled states ``j`` and
-    ``Gamma = c F^+``, every sampled state has ``A_j F^+ A_j^T <= I`` (since
-    ``F >= A_j^T A_j``): ``c = (kappa / 3)^2 / max_j lambda_max(A_j F^+ A_j^T)`` puts the
-    fastest sampled mode at ``kappa / 3`` exactly, while each direction is scaled by the
-    inertia it moves instead of the lightest joint's.  The sampled states (:func:`regressor_samples`)
-    are the poses of ``scales`` at gravity only, at each unit acceleration and at each unit
-    velocity.  Directions no sampled state excites (``F``'s null space, to rounding) get the
-    least gain of the excited ones.  ``kappa`` defaults to ``scales.kappa``, the bandwidth of
-    the diagonal ``K_D``.
+    inverse-inertia-weighted Gram ``F = sum_j A_j^T A_j`` over the sampled states ``j``
+    (:func:`regressor_samples` at the poses of ``scales``), ``Gamma = c B^+`` where ``B`` is
+    ``F``'s block diagonal over the basis's blocks (:func:`parameter_blocks`: one body's ten
+    inertial parameters; every other column alone), each block's pseudo-inverse
+    taken over the directions the samples move by at least ``EXCITED`` of ``F``'s largest
+    entry, and ``c = (kappa / 3)^2 / max_j lambda_max(A_j B^+ A_j^T)``: the fastest sampled
+    mode is at ``kappa / 3`` exactly, as a scalar gain would put it, while a heavy body's
+    parameters are no longer held back by a light body's.  The directions below ``EXCITED``
+    get the least gain of the others.  ``kappa`` defaults to ``scales.kappa``, the bandwidth
+    of the diagonal ``K_D``.
     """
     kappa = scales.kappa if kappa is None else kappa
     weighted = []  # A_j = L^T Y_j, (nv, p) each, with M^-1 = L L^T at the sample's pose
     for q, m in zip(scales.poses, scales.mass_samples, strict=True):
         lower = np.linalg.cholesky(np.linalg.inv(m))
         weighted += [lower.T @ y for y in regressor_samples(basis, q)]
-    gram = sum(a.T @ a for a in weighted)  # F, (p, p) [1/(kg m^2) x regressor units^2]
-    w, u = np.linalg.eigh(gram)
-    excited = w > w.max() * EXCITED**2  # singular values of the stacked A_j above EXCITED
-    pinv = (u[:, excited] / w[excited]) @ u[:, excited].T  # F^+ on the excited directions
-    leverage = max(float(np.linalg.eigvalsh(a @ pinv @ a.T).max()) for a in weighted)
+    gram = sum(a.T @ a for a in weighted)  # F, (p, p)
+    floor = float(np.abs(gram).max()) * EXCITED**2  # the least excitation normalized
+    inverse = np.zeros_like(gram)  # B^+ on the excited directions of each block
+    unexcited = np.zeros_like(gram)  # the projector on the others
+    for block in parameter_blocks(basis):
+        w, u = np.linalg.eigh(gram[np.ix_(block, block)])
+        on = w > floor
+        inverse[np.ix_(block, block)] = (u[:, on] / w[on]) @ u[:, on].T
+        unexcited[np.ix_(block, block)] = u[:, ~on] @ u[:, ~on].T
+    leverage = max(float(np.linalg.eigvalsh(a @ inverse @ a.T).max()) for a in weighted)
     c = (kappa / 3.0) ** 2 / leverage
-    least = c / float(w[excited].max())  # the excited directions' least gain
-    gamma = c * pinv + least * (u[:, ~excited] @ u[:, ~excited].T)
+    least = c / float(np.linalg.eigvalsh(gram).max())  # the excited directions' least gain
+    gamma = c * inverse + least * unexcited
     return 0.5 * (gamma + gamma.T)
 
 
-#: The least singular value, relative to the largest, of the stacked weighted regressors
-#: ``A_j`` along which :func:`default_adaptation_gain` normalizes a direction.  A URDF prints
-#: its axes, origins and inertias to about four significant digits, so a direction that the
-#: sampled states move by less than 1e-4 of the most-moved one is within the rounding of the
-#: robot's description: it keeps the least gain instead of a gain up to 1e8 times larger.
+def parameter_blocks(basis: Basis) -> list[list[int]]:
+    """The basis's columns in blocks: one body's ten inertial parameters (the names that
+    share the body's name before the ``.``, ``link.m`` ... ``link.Izz``), and every other
+    column (a friction coefficient, a weight of the paper's basis) alone."""
+    blocks: dict[str, list[int]] = {}
+    for i, name in enumerate(basis.names):
+        body, dot, field = name.partition(".")
+        key = body if dot and field in INERTIAL_FIELDS else f"#{i}"
+        blocks.setdefault(key, []).append(i)
+    return list(blocks.values())
+
+
+#: The names of a body's ten inertial parameters in the basis (Pinocchio's order).
+INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+#: The least excitation, relative to the largest, along which :func:`default_adaptation_gain`
+#: normalizes a direction (as a singular value of the stacked ``A_j``: its square on ``F``).
+#: A URDF prints its axes, origins and inertias to about four significant digits, so a
+#: direction that the sampled states move by less than 1e-4 of the most-moved one is within
+#: the rounding of the robot's description: it keeps the least gain, not a gain 1e8 larger.
 EXCITED = 1e-4
 
 
