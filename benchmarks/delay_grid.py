@@ -113,6 +113,29 @@ def build(name: str, robot: Any, dt: float, loop: Any = None, norm: str = "defau
     return cls(robot, dt=dt, loop=loop)
 
 
+def full_inverse_gain(ctrl: Any) -> np.ndarray:
+    """``Gamma = c F^+`` over all of ``F`` (``--gamma full-inverse``): the default's rule
+    (:func:`~rfel_pin.controllers.defaults.default_adaptation_gain`) without its blocks, so
+    that combinations of several bodies are normalized too (docs/math.md §10.4)."""
+    from rfel_pin.controllers.defaults import EXCITED, regressor_samples
+
+    sc = ctrl.scales
+    kappa = sc.bandwidth if sc.coupled else sc.kappa
+    weighted = []
+    for q, m in zip(sc.poses, sc.mass_samples, strict=True):
+        lower = np.linalg.cholesky(np.linalg.inv(m))
+        weighted += [lower.T @ y for y in regressor_samples(ctrl.basis, q)]
+    gram = sum(a.T @ a for a in weighted)
+    w, u = np.linalg.eigh(gram)
+    on = w > float(np.abs(gram).max()) * EXCITED**2
+    inverse = (u[:, on] / w[on]) @ u[:, on].T
+    c = (kappa / 3.0) ** 2 / max(
+        float(np.linalg.eigvalsh(a @ inverse @ a.T).max()) for a in weighted
+    )
+    gamma = c * inverse + c / float(w.max()) * (u[:, ~on] @ u[:, ~on].T)
+    return 0.5 * (gamma + gamma.T)
+
+
 #: ``"auto"``: RobustFEL's ``K_D`` takes the inertia's shape ``kappa M(q0)`` where the
 #: diagonal does not fit the damping limit; ``"diag"``: always the diagonal, lowered.
 KD_SHAPE = os.environ.get("DELAY_GRID_KD", "auto")
@@ -128,14 +151,18 @@ def run(
     counts: int = COUNTS,
     norm: str = "default",
     gamma_scale: float = 1.0,
+    gamma: str = "default",
 ) -> Cell:
     """One run of the loop of the module docstring, with encoders of ``counts`` per
-    revolution (and RobustFEL's ``Gamma`` ``gamma_scale`` times its default)."""
+    revolution (and RobustFEL's ``Gamma`` ``gamma_scale`` times its default, or times
+    :func:`full_inverse_gain` with ``gamma="full-inverse"``)."""
     robot = load_robot(arm)
     if gains == "derived":
         ctrl = derived_controller(controller, robot, dt, delay, cutoff, norm)
     else:
         ctrl = build(controller, robot, dt, None, norm)
+    if controller == "robust_fel" and gamma == "full-inverse":
+        ctrl.Gamma = full_inverse_gain(ctrl)
     if controller == "robust_fel" and gamma_scale != 1.0:
         ctrl.Gamma = gamma_scale * ctrl.Gamma
     plant = Plant(robot, friction_v=FRICTION_V)
@@ -429,6 +456,12 @@ def main(argv: list[str] | None = None) -> int:
         "--gamma-scale", type=float, default=1.0, help="RobustFEL's Gamma times this (> 0)"
     )
     parser.add_argument(
+        "--gamma",
+        choices=("default", "full-inverse"),
+        default="default",
+        help="RobustFEL's Gamma: the default, or full_inverse_gain()",
+    )
+    parser.add_argument(
         "--counts", type=int, default=COUNTS, help="encoder counts per revolution (> 0)"
     )
     parser.add_argument("--out", type=Path, help="write the table (markdown) here")
@@ -493,6 +526,7 @@ def main(argv: list[str] | None = None) -> int:
                             args.counts,
                             args.norm,
                             args.gamma_scale,
+                            args.gamma,
                         )
                         cells.append(c)
                         print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",

@@ -10,6 +10,7 @@ regressor at the state's ``(q, v, v_r = v, a_r)``.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -19,6 +20,7 @@ from rfel_pin import RobustFEL, list_robots
 from rfel_pin.robot import Robot
 
 ARMS = list_robots()
+MATH = Path(__file__).resolve().parents[1] / "docs" / "math.md"
 
 
 def mass(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -62,24 +64,28 @@ def test_the_fastest_sampled_mode_is_a_third_of_kappa(
     assert worst == pytest.approx(kappa_of(ctrl) / 3, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", ARMS)
 def test_off_the_samples_the_fastest_mode_stays_within_five_times(
-    cached_robot: Callable[[str], Robot], name: str
+    cached_robot: Callable[[str], Robot],
 ) -> None:
     """At 60 seeded states off the samples (random pose, unit-norm velocity and acceleration,
-    with gravity) the fastest frequency stays below 5 kappa / 3 (docs/math.md: 0.9 to 3.0)."""
-    robot = cached_robot(name)
-    ctrl = RobustFEL(robot, dt=1e-3)
-    rng = np.random.default_rng(123)
-    worst = 0.0
-    for _ in range(60):
-        q = robot.random_configuration(rng)
-        v, a = (x / np.linalg.norm(x) for x in rng.standard_normal((2, robot.nv)))
-        y = np.array(ctrl.basis.slotine_li(q, v, v, a))
-        worst = max(worst, frequency(mass(robot, q), y, np.asarray(ctrl.Gamma)))
-    ratio = worst / (kappa_of(ctrl) / 3)
-    print(f"{name}: fastest off the samples {ratio:.2f} x kappa/3")
-    assert ratio < 5.0
+    with gravity) the fastest frequency stays below 5 kappa / 3 on every registered arm; the
+    range over the arms is the one docs/math.md §10.4 quotes."""
+    ratios = []
+    for name in ARMS:
+        robot = cached_robot(name)
+        ctrl = RobustFEL(robot, dt=1e-3)
+        rng = np.random.default_rng(123)
+        worst = 0.0
+        for _ in range(60):
+            q = robot.random_configuration(rng)
+            v, a = (x / np.linalg.norm(x) for x in rng.standard_normal((2, robot.nv)))
+            y = np.array(ctrl.basis.slotine_li(q, v, v, a))
+            worst = max(worst, frequency(mass(robot, q), y, np.asarray(ctrl.Gamma)))
+        ratios.append(worst / (kappa_of(ctrl) / 3))
+        print(f"{name}: fastest off the samples {ratios[-1]:.2f} x kappa/3")
+    assert max(ratios) < 5.0
+    quoted = f"it is {min(ratios):.1f} to {max(ratios):.1f}\n  times `κ/3` on the registered arms"
+    assert quoted in MATH.read_text(encoding="utf-8")
 
 
 def test_every_joint_adapts_faster_than_with_a_scalar_gain(
@@ -104,9 +110,12 @@ def test_every_joint_adapts_faster_than_with_a_scalar_gain(
         rates = [np.sqrt(np.abs(np.diag(np.linalg.solve(m, y @ gamma @ y.T)))) for y in ys]
         return float(np.max(rates, axis=0).min())
 
-    default, plain = slowest_joint(np.asarray(ctrl.Gamma)), slowest_joint(scalar * np.eye(ctrl.basis.p))
+    default = slowest_joint(np.asarray(ctrl.Gamma))
+    plain = slowest_joint(scalar * np.eye(ctrl.basis.p))
     print(f"UR10 slowest joint: {default:.3g} /s with the default, {plain:.3g} /s scalar")
     assert default > 3 * plain
+    quoted = f"slowest joint's own mode is {plain:.2g} /s against {default:.2g} /s below"
+    assert quoted in MATH.read_text(encoding="utf-8")
 
 
 def test_a_direction_within_the_urdfs_rounding_gets_the_least_gain(
@@ -121,5 +130,5 @@ def test_a_direction_within_the_urdfs_rounding_gets_the_least_gain(
     column = ctrl.basis.names.index("shoulder_link.mcx")
     weight = u[column] ** 2  # how much of each eigenvector lies on that column
     gain_on_column = float(weight @ w)  # e_c^T Gamma e_c
-    print(f"SO-101 m c_x: gain {gain_on_column:.3g}, Gamma's eigenvalues {w.min():.3g}..{w.max():.3g}")
+    print(f"SO-101 m c_x: gain {gain_on_column:.3g}, Gamma's least {w.min():.3g}")
     assert gain_on_column < 10 * w.min()

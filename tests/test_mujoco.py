@@ -437,7 +437,8 @@ def test_the_docs_example_runs_and_tracks(capsys) -> None:
     built = "RobustFEL(robot, dt=1e-3, loop=Loop.exact())"
     assert built in code
     errors = []
-    for block in (code, code.replace(built, built.replace("RobustFEL", "__import__('rfel_pin').PD"))):
+    pd = built.replace("RobustFEL", "__import__('rfel_pin').PD")
+    for block in (code, code.replace(built, pd)):
         exec(compile(block, "docs/mujoco.md", "exec"), {})
         out = capsys.readouterr().out
         errors.append(float(re.search(r"after 1 s: ([0-9.]+) rad", out).group(1)))
