@@ -446,6 +446,10 @@ def _time(t: Any) -> float:
     return t
 
 
+#: The most rows of a full matrix gain that ``repr`` prints entry by entry.
+REPR_ROWS = 8
+
+
 def _fmt(v: Any) -> str:
     if isinstance(v, np.ndarray):
         if v.ndim == 2 and np.allclose(v, np.diag(np.diag(v))):
@@ -455,6 +459,9 @@ def _fmt(v: Any) -> str:
                 if np.allclose(d, d[0])
                 else f"diag({np.array2string(d, precision=3)})"
             )
+        if v.ndim == 2 and v.shape[0] > REPR_ROWS:  # e.g. a p x p Gamma: its spectrum
+            w = np.linalg.eigvalsh(0.5 * (v + v.T))
+            return f"<{v.shape[0]}x{v.shape[1]} matrix, eigenvalues {w.min():.3g} to {w.max():.3g}>"
         return np.array2string(v, precision=3)
     if isinstance(v, float):
         return f"{v:.4g}"

@@ -21,12 +21,13 @@ from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10
 * ``Lambda = lambda I``, ``lambda`` the budget's (``min(40, 0.1 / dt)`` on an exact loop);
 * ``P = diag(m) / max(m)`` — the weight of the norm of the robust term
   (:class:`~rfel_pin.controllers.parts.WeightedNorm`);
-* ``Gamma = c F^+``, ``F = sum_j Y_j^T M_j^-1 Y_j`` the basis's Gram weighted by the inverse
-  inertia over the sampled poses at gravity, unit accelerations and unit velocities, ``c`` such
-  that the adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s``
-  oscillates at most at ``kappa / 3``, the budget's adaptation frequency, at every sampled
-  state (:func:`default_adaptation_gain`): every excited direction is scaled by the inertia
-  it moves, not by the lightest joint's;
+* ``Gamma = c B^+``, ``B`` the block diagonal, one block per body's ten inertial parameters,
+  of ``F = sum_j Y_j^T M_j^-1 Y_j`` (the basis's Gram weighted by the inverse inertia over
+  the sampled poses at gravity, unit accelerations and unit velocities), ``c`` such that the
+  adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s`` oscillates
+  at most at ``kappa / 3``, the budget's adaptation frequency, at every sampled state
+  (:func:`default_adaptation_gain`): each body's parameters are scaled by the inertia they
+  move, not by the lightest body's;
 * ``tau_scale = max_q ||g(q)||_inf`` over seeded configurations [N m] — the torque scale
   for the robust bound's adaptation rate ``gamma``.
 """
@@ -246,7 +247,7 @@ def default_adaptation_gain(
     for q, m in zip(scales.poses, scales.mass_samples, strict=True):
         lower = np.linalg.cholesky(np.linalg.inv(m))
         weighted += [lower.T @ y for y in regressor_samples(basis, q)]
-    gram = sum(a.T @ a for a in weighted)  # F, (p, p)
+    gram = np.sum([a.T @ a for a in weighted], axis=0)  # F, (p, p)
     floor = float(np.abs(gram).max()) * EXCITED**2  # the least excitation normalized
     inverse = np.zeros_like(gram)  # B^+ on the excited directions of each block
     unexcited = np.zeros_like(gram)  # the projector on the others
@@ -257,7 +258,7 @@ def default_adaptation_gain(
         unexcited[np.ix_(block, block)] = u[:, ~on] @ u[:, ~on].T
     leverage = max(float(np.linalg.eigvalsh(a @ inverse @ a.T).max()) for a in weighted)
     c = (kappa / 3.0) ** 2 / leverage
-    least = c / float(np.linalg.eigvalsh(gram).max())  # the excited directions' least gain
+    least = c / float(np.linalg.eigvalsh(gram).max())  # at most any excited direction's gain
     gamma = c * inverse + least * unexcited
     return 0.5 * (gamma + gamma.T)
 
