@@ -247,7 +247,8 @@ def default_adaptation_gain(
     for q, m in zip(scales.poses, scales.mass_samples, strict=True):
         lower = np.linalg.cholesky(np.linalg.inv(m))
         weighted += [lower.T @ y for y in regressor_samples(basis, q)]
-    gram = np.sum([a.T @ a for a in weighted], axis=0)  # F, (p, p)
+    p = basis.p
+    gram: FloatArray = sum((a.T @ a for a in weighted), np.zeros((p, p)))  # F, (p, p)
     floor = float(np.abs(gram).max()) * EXCITED**2  # the least excitation normalized
     inverse = np.zeros_like(gram)  # B^+ on the excited directions of each block
     unexcited = np.zeros_like(gram)  # the projector on the others
