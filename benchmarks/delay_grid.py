@@ -85,13 +85,20 @@ def velocity_lag(dt: float, cutoff: float) -> float:
 
 
 def derived_controller(
-    name: str, robot: Any, dt: float, delay: int, cutoff: float, norm: str = "default"
+    name: str,
+    robot: Any,
+    dt: float,
+    delay: int,
+    cutoff: float,
+    norm: str = "default",
+    scale: float = 1.0,
 ) -> Any:
     """``name`` built for the loop of this run, declared: ``cls(robot, dt=dt, loop=Loop(...))``
-    (the library sizes every default gain within the loop's budget, docs/math.md §10)."""
+    (the library sizes every default gain within the loop's budget, docs/math.md §10); with
+    ``scale`` the declared delays are ``scale`` times the run's."""
     from rfel_pin.loop import Loop
 
-    loop = Loop(torque_delay=delay * dt, velocity_lag=velocity_lag(dt, cutoff))
+    loop = Loop(torque_delay=scale * delay * dt, velocity_lag=scale * velocity_lag(dt, cutoff))
     return build(name, robot, dt, loop, norm)
 
 
@@ -152,13 +159,14 @@ def run(
     norm: str = "default",
     gamma_scale: float = 1.0,
     gamma: str = "default",
+    scale: float = 1.0,
 ) -> Cell:
     """One run of the loop of the module docstring, with encoders of ``counts`` per
     revolution (and RobustFEL's ``Gamma`` ``gamma_scale`` times its default, or times
     :func:`full_inverse_gain` with ``gamma="full-inverse"``)."""
     robot = load_robot(arm)
     if gains == "derived":
-        ctrl = derived_controller(controller, robot, dt, delay, cutoff, norm)
+        ctrl = derived_controller(controller, robot, dt, delay, cutoff, norm, scale)
     else:
         ctrl = build(controller, robot, dt, None, norm)
     if controller == "robust_fel" and gamma == "full-inverse":
@@ -462,6 +470,12 @@ def main(argv: list[str] | None = None) -> int:
         help="RobustFEL's Gamma: the default, or full_inverse_gain()",
     )
     parser.add_argument(
+        "--declared-scale",
+        type=float,
+        default=1.0,
+        help="with --gains derived: declare the loop's delays times this (> 0)",
+    )
+    parser.add_argument(
         "--counts", type=int, default=COUNTS, help="encoder counts per revolution (> 0)"
     )
     parser.add_argument("--out", type=Path, help="write the table (markdown) here")
@@ -506,6 +520,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.counts <= 0:
         parser.error(f"--counts must be > 0; got {args.counts}")
+    if not args.declared_scale > 0:
+        parser.error(f"--declared-scale must be > 0; got {args.declared_scale}")
     if not args.gamma_scale > 0:
         parser.error(f"--gamma-scale must be > 0; got {args.gamma_scale}")
     controllers = tuple(c for c in args.controllers.split(",") if c)
@@ -527,6 +543,7 @@ def main(argv: list[str] | None = None) -> int:
                             args.norm,
                             args.gamma_scale,
                             args.gamma,
+                            args.declared_scale,
                         )
                         cells.append(c)
                         print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",

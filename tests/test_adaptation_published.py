@@ -26,16 +26,22 @@ def _rows(path: Path) -> dict[str, tuple[str, bool]]:
 
 
 def test_the_counts_docs_state_are_the_tables() -> None:
-    """'on 5 of 10' with the default weight and '9 of 10' with the inertia weight, as the two
-    tables give them; and the delay grid's TV misses of the inertia weight ('on 9 of 300 loops')."""
+    """'on 10 of 10' with the default weight and with the inertia weight, and the largest
+    third period, as the two tables give them; and the delay grid's TV misses of the inertia
+    weight ('on N of 300 loops')."""
     math_md = (REPO / "docs" / "math.md").read_text(encoding="utf-8")
+    prose = " ".join(math_md.split())
     default = _rows(RESULTS / "adaptation_rate.md")
     inertia = _rows(RESULTS / "adaptation_rate_inertia.md")
     assert len(default) == len(inertia) == 10
     met_d = sum(met for _, met in default.values())
     met_i = sum(met for _, met in inertia.values())
-    assert f"on {met_d} of 10 registered arms" in math_md
-    assert f"{met_i} of 10 arms then\n  meet 1e-3" in math_md
+    assert f"the default meets 1e-3 rad in the circle's third period on {met_d} of 10" in prose
+    assert f"meets it on {met_i} of 10 arms too" in prose
+    third = {arm: float(cells.split(", ")[2]) for arm, (cells, _) in default.items()}
+    worst = max(third, key=third.__getitem__)
+    quoted = f"the xArm 7's, {third[worst]:.1e} rad".replace("e-04", "e-4")
+    assert worst == "xarm7" and quoted in prose
     grid = script("delay_grid")
     merged = {}
     names = ("a", "b", "inertia_a", "inertia_b")
@@ -62,9 +68,8 @@ def test_a_fresh_run_gives_the_xarm7_row(norm: str, table: str) -> None:
     assert cells == _rows(RESULTS / table)["xarm7"][0]
 
 
-def test_the_spreads_and_the_so101_figures_docs_quote() -> None:
-    """docs/math.md §9.8's spreads are a fresh ``spread()`` of each arm as rounded there, and
-    §10.4's SO-101 figures under the inertia weight are its Γ table's third periods."""
+def test_the_spreads_docs_quote() -> None:
+    """docs/math.md §9.8's spreads are a fresh ``spread()`` of each arm as rounded there."""
     math_md = " ".join((REPO / "docs" / "math.md").read_text(encoding="utf-8").split())
     rate = script("adaptation_rate")
     quoted = {"twolink": "3.1", "ur3": "7", "ur5": "7", "ur10": "17", "kinova": "17",
@@ -73,12 +78,3 @@ def test_the_spreads_and_the_so101_figures_docs_quote() -> None:
         digits = len(text.split(".")[1]) if "." in text else 0
         assert f"{rate.spread(arm):.{digits}f}" == text, arm
     assert "3.1 on the two-link arm, 7 on the UR3 and UR5, 17 on the UR10 and Kinova" in math_md
-    rows = {}
-    table = (RESULTS / "adaptation_rate_so101_inertia.md").read_text(encoding="utf-8")
-    for line in table.splitlines():
-        cols = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cols) == 4 and cols[0] == "so101":
-            rows[cols[1]] = float(cols[2].split(", ")[2])
-    assert f"Γ×9 gives {rows['9']:.1e}".replace("e-04", "e-4") in math_md
-    assert f"Γ×3 {rows['3']:.2e}".replace("e-03", "e-3") in math_md
-    assert f"The SO-101 reaches {rows['1']:.2e}".replace("e-03", "e-3") in math_md

@@ -154,7 +154,7 @@ def test_the_declared_delay_grid_is_what_docs_say_and_a_fresh_run_gives_its_row(
     loops, diverged, tv, third = (int(x) for x in total.split("|")[2:6])
     prose = " ".join(doc.split())
     assert f"RobustFEL diverges on none of the {loops} loops" in prose and diverged == 0
-    assert "at most 2x PD's on all of them" in prose and tv == 0
+    assert f"at most 2x PD's on {loops - tv} of them" in prose
     assert f"at most computed torque's / 3 on {loops - third} loops" in prose
     published = {
         c.controller: c

@@ -56,13 +56,12 @@ def test_paper_scenario_robust_fel_beats_computed_torque(twolink, circle) -> Non
 
 
 def test_phi8_ablation_robust_fel_beats_classic_fel(twolink, circle) -> None:
-    """Table 1 without phi_8: RobustFEL's error <= 1/3 of classic FEL's (both from zero weights;
-    3.7x in the paper table)."""
+    """Table 1 without phi_8: RobustFEL's error <= 1/5 of classic FEL's (both from zero weights)."""
     sc = paper_scenario()
     kw = {"basis": "table1-no-phi8", "theta0": "zero"}
     rfel = _run(twolink, RobustFEL(twolink, dt=sc.dt, **kw), circle, sc).metrics()
     fel = _run(twolink, FEL(twolink, dt=sc.dt, **kw), circle, sc).metrics()
-    assert rfel["rms_cart_last"] <= fel["rms_cart_last"] / 3
+    assert rfel["rms_cart_last"] <= fel["rms_cart_last"] / 5
 
 
 def test_phi8_omission_degrades_classic_fel(twolink, circle) -> None:

@@ -70,7 +70,7 @@ def _grid() -> dict[tuple[str, str, str], dict]:
 
 #: The cells of the grid where docs/sensing.md reports RobustFEL's RMS above computed
 #: torque's / 3 (with the ratio it states).
-RMS_MISSES = {("ur5", "franka"): 1.07}
+RMS_MISSES: dict[tuple[str, str], float] = {}
 
 
 def test_the_committed_grid_meets_the_issue_targets() -> None:
