@@ -87,3 +87,20 @@ def test_readme_first_step_figures_are_the_committed_run() -> None:
         f"first 500 steps {cold['twolink'][1]} ms and {cold['panda'][1]} ms"
     )
     assert quoted in readme
+
+
+def test_readme_adaptive_fel_torque_ratio_is_the_paper_table() -> None:
+    """'its own moves 2.5 times as much as RobustFEL's': AdaptiveFEL's torque variation over
+    RobustFEL's, Table 1 without phi_8, friction and disturbance, in results/paper_table.json."""
+    import json
+
+    rows = json.loads((README.parent / "benchmarks/results/paper_table.json").read_text())["rows"]
+    tv = {
+        r["label"].split(" ")[0]: r["torque_tv"]
+        for r in rows
+        if r["variant"] == "phi_8 omitted" and r["condition"] == "friction + disturbance"
+    }
+    ratio = tv["AdaptiveFEL"] / tv["RobustFEL"]
+    assert f"its own moves {ratio:.1f} times as much as RobustFEL's" in " ".join(
+        README.read_text(encoding="utf-8").split()
+    )
