@@ -142,6 +142,39 @@ MUTANTS: tuple[Mutant, ...] = (
         "gradient = gradient + self.sigma_theta * (self.theta_hat - self.theta0)",
         (f"{GUARD}::test_adaptive_fel_weight_leak_pulls_towards_theta0",),
     ),
+    # ---- the default adaptation gain (docs/math.md §10.4, (L8)) and MatchedLag (§9.19)
+    M(
+        "default Gamma's scale c twice too large",
+        "rfel_pin/controllers/defaults.py",
+        (r"c = \(kappa / 3\.0\) \*\* 2 / leverage",),
+        "c = 2 * (kappa / 3.0) ** 2 / leverage",
+        ("tests/test_adaptation_gain.py::test_the_fastest_sampled_mode_is_a_third_of_kappa",),
+    ),
+    M(
+        "default Gamma's blocks: every direction normalized, rounding too",
+        "rfel_pin/controllers/defaults.py",
+        (r"floor = float\(np\.abs\(gram\)\.max\(\)\) \* EXCITED\*\*2",),
+        "floor = 0.0",
+        (
+            "tests/test_adaptation_gain.py::test_a_direction_within_the_urdfs_rounding_gets_the_least_gain",
+        ),
+    ),
+    M(
+        "MatchedLag compares with the desired velocity advanced, not delayed",
+        "rfel_pin/controllers/parts/matched_lag.py",
+        (r"v_seen = v_d - \(tau_m \+ loop\.velocity_lag\) \* a_d",),
+        "v_seen = v_d + (tau_m + loop.velocity_lag) * a_d",
+        (
+            "tests/test_matched_lag.py::test_the_errors_compare_with_the_desired_point_as_late_as_it_is_seen",
+        ),
+    ),
+    M(
+        "MatchedLag matches the assumed loop's guessed lag too",
+        "rfel_pin/controllers/parts/matched_lag.py",
+        (r"if not ctrl\.loop_declared or ",),
+        "if ",
+        ("tests/test_matched_lag.py::test_an_exact_or_an_assumed_loop_is_not_matched",),
+    ),
     # ---- filtered error and reference signals (10)
     M(
         "filtered error s = Lambda e - edot",
