@@ -433,7 +433,7 @@ def test_computed_torque_gains_are_not_cut_on_a_coupled_chain(tmp_path: Path) ->
 
 def test_twelve_joint_chain_meets_the_robustness_criterion(tmp_path: Path) -> None:
     """Issue 13's criterion under +-20 % parameters and friction: <= 1 mm and <= half of
-    computed torque's in the same scenario (0.84 against 2.54 mm measured; 33.5 mm when the
+    computed torque's in the same scenario (0.86 against 2.65 mm measured; 33.5 mm when the
     default K_D stayed diagonal, benchmarks/results/chain_robustness.md)."""
     robot = _load(tmp_path, "chain12", um.continuous_chain(12))
     rms = {}
