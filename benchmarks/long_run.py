@@ -39,6 +39,7 @@ import sys
 import time
 import tracemalloc
 from collections import deque
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -237,8 +238,46 @@ def leaks(sigma: float, sigma_theta: float) -> tuple[Part, ...]:
     return (*parts, WeightDecay(sigma_theta)) if sigma_theta else parts
 
 
+#: The runs of docs/robustness.md's table: (label, JSON file in benchmarks/results/, rows).
+TABLE_RUNS = (
+    ("two-link, σ = 0.01", "long_run_twolink_sigma0.01.json", ("rms", "theta", "a0")),
+    ("two-link, σ = 0", "long_run_twolink_sigma0.json", ("a0",)),
+    (
+        "two-link, σ = 0.01, σ_θ = 0.01",
+        "long_run_twolink_sigma0.01_leak0.01.json",
+        ("rms", "theta"),
+    ),
+    ("Panda, σ = 0.01", "long_run_panda_sigma0.01.json", ("rms", "theta", "a0")),
+    ("Panda, σ = 0", "long_run_panda_sigma0.json", ("a0",)),
+)
+
+
+def render_table(results: Path) -> str:
+    """docs/robustness.md's table of the long runs, from their JSON files in ``results``:
+    per report, the last period's Cartesian RMS [mm], ``||theta_hat||`` and ``a_hat``'s
+    constant term ``a0`` [N m]."""
+    head = "| case | t [s] | " + " | ".join(f"{60 * k}" for k in range(1, 11)) + " |"
+    lines = [head, "|" + "---|" * 12]
+    names = {"rms": "RMS [mm]", "theta": "‖θ̂‖", "a0": "a0 [N m]"}
+    for label, name, rows in TABLE_RUNS:
+        reports = json.loads((results / name).read_text())["reports"]
+        values = {
+            "rms": [f"{r['rms_last_period_mm']:.3f}" for r in reports],
+            "theta": [f"{r['theta_norm']:.3g}" for r in reports],
+            "a0": [f"{r['a_hat'][0]:.3g}" for r in reports],
+        }
+        for i, row in enumerate(rows):
+            lines.append(
+                f"| {label if i == 0 else ''} | {names[row]} | " + " | ".join(values[row]) + " |"
+            )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--table", action="store_true", help="print docs/robustness.md's table from the JSON files"
+    )
     parser.add_argument("--robot", choices=("twolink", "panda"), default="twolink")
     parser.add_argument(
         "--sigma", type=float, default=0.01, help="BoundLeak's sigma [1/s] (0: without it)"
@@ -255,6 +294,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tracemalloc", action="store_true", help="also trace the heap")
     parser.add_argument("--json", help="write the reports and the summary to this file")
     args = parser.parse_args(argv)
+    if args.table:
+        print(render_table(Path(__file__).resolve().parent / "results"))
+        return 0
 
     robot, trajectory, scenario = case(args.robot)
     ctrl = RobustFEL(robot, dt=scenario.dt, parts=leaks(args.sigma, args.sigma_theta))

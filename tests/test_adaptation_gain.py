@@ -17,6 +17,7 @@ import pinocchio as pin
 import pytest
 
 from rfel_pin import RobustFEL, list_robots
+from rfel_pin.controllers.defaults import EXCITED
 from rfel_pin.robot import Robot
 
 ARMS = list_robots()
@@ -71,8 +72,8 @@ def test_off_the_samples_the_fastest_mode_stays_within_five_times(
     with gravity) the fastest frequency stays below 5 kappa / 3 on every registered arm; the
     range over the arms is the one docs/math.md §10.4 quotes."""
     ratios = []
-    for name in ARMS:
-        robot = cached_robot(name)
+    for name in (*ARMS, "baxter"):
+        robot = cached_robot(name) if name != "baxter" else _baxter()
         ctrl = RobustFEL(robot, dt=1e-3)
         rng = np.random.default_rng(123)
         worst = 0.0
@@ -86,6 +87,19 @@ def test_off_the_samples_the_fastest_mode_stays_within_five_times(
     assert max(ratios) < 5.0
     quoted = f"it is {min(ratios):.1f} to {max(ratios):.1f}\n  times `κ/3` on the registered arms"
     assert quoted in MATH.read_text(encoding="utf-8")
+
+
+def _baxter() -> Robot:
+    """example-robot-data's Baxter, its right arm (7 joints) to ``right_gripper``."""
+    import warnings
+
+    from rfel_pin import load_robot
+    from rfel_pin.loading.registry import example_robot_data_dir
+
+    path = example_robot_data_dir() / "robots" / "baxter_description" / "urdf" / "baxter.urdf"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_robot(path, ee_frame="right_gripper")
 
 
 def test_every_joint_adapts_faster_than_with_a_scalar_gain(
@@ -118,17 +132,11 @@ def test_every_joint_adapts_faster_than_with_a_scalar_gain(
     assert quoted in MATH.read_text(encoding="utf-8")
 
 
-def test_a_direction_within_the_urdfs_rounding_gets_the_least_gain(
-    cached_robot: Callable[[str], Robot],
-) -> None:
-    """The SO-101's first link's ``m c_x`` is moved by the sampled states at about 4e-7 of the
-    most-moved direction (below EXCITED): its gain is the least of Gamma's eigenvalues, not
-    the inverse of its tiny excitation."""
-    robot = cached_robot("so101")
-    ctrl = RobustFEL(robot, dt=1e-3)
-    w, u = np.linalg.eigh(np.asarray(ctrl.Gamma))
-    column = ctrl.basis.names.index("shoulder_link.mcx")
-    weight = u[column] ** 2  # how much of each eigenvector lies on that column
-    gain_on_column = float(weight @ w)  # e_c^T Gamma e_c
-    print(f"SO-101 m c_x: gain {gain_on_column:.3g}, Gamma's least {w.min():.3g}")
-    assert gain_on_column < 10 * w.min()
+def test_no_direction_gets_more_than_the_ridge_allows(cached_robot: Callable[[str], Robot]) -> None:
+    """With the ridge ``r = EXCITED lambda_max(F)`` no gain exceeds ``c / r`` and none is
+    below ``c / (lambda_max(F) + r)``, so Gamma's condition number is at most
+    ``1 + 1 / EXCITED``, on every registered arm: a direction the samples barely move (the
+    SO-101's first link's ``m c_x``) cannot get a gain orders of magnitude above the rest."""
+    for name in ARMS:
+        w = np.linalg.eigvalsh(np.asarray(RobustFEL(cached_robot(name), dt=1e-3).Gamma))
+        assert w.min() > 0 and w.max() / w.min() <= (1 + 1 / EXCITED) * (1 + 1e-9), name

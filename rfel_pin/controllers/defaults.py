@@ -232,14 +232,13 @@ def default_adaptation_gain(
     ``theta_tilde_dot = -Gamma Y^T s`` is an oscillator whose squared frequencies are the
     eigenvalues of ``A Gamma A^T``, ``A = L^T Y`` with ``M^-1 = L L^T``.  With the
     inverse-inertia-weighted Gram ``F = sum_j A_j^T A_j`` over the sampled states ``j``
-    (:func:`regressor_samples` at the poses of ``scales``), ``Gamma = c B^+`` where ``B`` is
-    ``F``'s block diagonal over the basis's blocks (:func:`parameter_blocks`: one body's ten
-    inertial parameters; every other column alone), each block's pseudo-inverse
-    taken over the directions the samples move by at least ``EXCITED`` of ``F``'s largest
-    entry, and ``c = (kappa / 3)^2 / max_j lambda_max(A_j B^+ A_j^T)``: the fastest sampled
-    mode is at ``kappa / 3`` exactly, as a scalar gain would put it, while a heavy body's
-    parameters are no longer held back by a light body's.  The directions below ``EXCITED``
-    get the least gain of the others.  ``kappa`` defaults to ``scales.kappa``, the bandwidth
+    (:func:`regressor_samples` at the poses of ``scales``), ``Gamma = c (B + r I)^-1`` where
+    ``B`` is ``F``'s block diagonal over the basis's blocks (:func:`parameter_blocks`: one
+    body's ten inertial parameters; every other column alone), ``r = EXCITED lambda_max(F)``
+    a ridge, and ``c = (kappa / 3)^2 / max_j lambda_max(A_j (B + r I)^-1 A_j^T)``: the fastest
+    sampled mode is at ``kappa / 3`` exactly, as a scalar gain would put it, while a heavy
+    body's parameters are no longer held back by a light body's.  ``kappa`` defaults to
+    ``scales.kappa``, the bandwidth
     of the diagonal ``K_D``.
     """
     kappa = scales.kappa if kappa is None else kappa
@@ -249,18 +248,13 @@ def default_adaptation_gain(
         weighted += [lower.T @ y for y in regressor_samples(basis, q)]
     p = basis.p
     gram: FloatArray = sum((a.T @ a for a in weighted), np.zeros((p, p)))  # F, (p, p)
-    floor = float(np.abs(gram).max()) * EXCITED**2  # the least excitation normalized
-    inverse = np.zeros_like(gram)  # B^+ on the excited directions of each block
-    unexcited = np.zeros_like(gram)  # the projector on the others
+    ridge = EXCITED * float(np.linalg.eigvalsh(gram).max())  # r [the units of F]
+    inverse = np.zeros_like(gram)  # (B + r I)^-1, block by block
     for block in parameter_blocks(basis):
         w, u = np.linalg.eigh(gram[np.ix_(block, block)])
-        on = w > floor
-        inverse[np.ix_(block, block)] = (u[:, on] / w[on]) @ u[:, on].T
-        unexcited[np.ix_(block, block)] = u[:, ~on] @ u[:, ~on].T
+        inverse[np.ix_(block, block)] = (u / (np.clip(w, 0.0, None) + ridge)) @ u.T
     leverage = max(float(np.linalg.eigvalsh(a @ inverse @ a.T).max()) for a in weighted)
-    c = (kappa / 3.0) ** 2 / leverage
-    least = c / float(np.linalg.eigvalsh(gram).max())  # at most any excited direction's gain
-    gamma = c * inverse + least * unexcited
+    gamma = (kappa / 3.0) ** 2 / leverage * inverse
     return 0.5 * (gamma + gamma.T)
 
 
@@ -280,11 +274,14 @@ def parameter_blocks(basis: Basis) -> list[list[int]]:
 INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
-#: The least excitation, relative to the largest, along which :func:`default_adaptation_gain`
-#: normalizes a direction (as a singular value of the stacked ``A_j``: its square on ``F``).
-#: A URDF prints its axes, origins and inertias to about four significant digits, so a
-#: direction that the sampled states move by less than 1e-4 of the most-moved one is within
-#: the rounding of the robot's description: it keeps the least gain, not a gain 1e8 larger.
+#: The ridge ``r`` of :func:`default_adaptation_gain`, relative to ``F``'s largest eigenvalue:
+#: a direction whose eigenvalue ``w`` of ``B`` is well above it is normalized (its gain about
+#: ``c / w``), and none gets more than ``c / r``, 1/EXCITED times the most-moved direction's.
+#: Without a ridge a direction that the samples barely move (at 1e-8 of the largest, on the
+#: Baxter's upper elbow) got a gain 1e8 times the rest, and off the samples, where it is
+#: moved more, its mode left the budget.  With it the fastest mode at seeded states off the
+#: samples stays at most 3.1 times ``kappa / 3`` on every registered arm and on the Baxter
+#: (``tests/test_adaptation_gain.py``).
 EXCITED = 1e-4
 
 
