@@ -132,11 +132,13 @@ def test_every_joint_adapts_faster_than_with_a_scalar_gain(
     assert quoted in MATH.read_text(encoding="utf-8")
 
 
-def test_no_direction_gets_more_than_the_ridge_allows(cached_robot: Callable[[str], Robot]) -> None:
-    """With the ridge ``r = EXCITED lambda_max(F)`` no gain exceeds ``c / r`` and none is
-    below ``c / (lambda_max(F) + r)``, so Gamma's condition number is at most
-    ``1 + 1 / EXCITED``, on every registered arm: a direction the samples barely move (the
-    SO-101's first link's ``m c_x``) cannot get a gain orders of magnitude above the rest."""
+def test_no_gain_exceeds_the_least_by_more_than_the_ridge_allows(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """With the ridge ``r = EXCITED lambda_max(F)`` no gain exceeds ``c / r`` and none is below
+    ``c / (lambda_max(F) + r)``: Gamma's condition number is at most ``1 + 1 / EXCITED`` on
+    every registered arm, and a direction the samples barely move (the SO-101's first link's
+    ``m c_x``) cannot get a gain orders of magnitude above the rest."""
     for name in ARMS:
         w = np.linalg.eigvalsh(np.asarray(RobustFEL(cached_robot(name), dt=1e-3).Gamma))
         assert w.min() > 0 and w.max() / w.min() <= (1 + 1 / EXCITED) * (1 + 1e-9), name

@@ -126,3 +126,14 @@ def test_monte_carlo_figures_are_on_held_out_seeds(robot: str) -> None:
     assert not seeds & set(published.SELECTION_SEEDS[robot])
     assert data["args"]["saturation_relax"] is None
     assert len(seeds) == data["args"]["draws"]
+
+
+def test_docs_long_run_table_is_what_its_json_files_give() -> None:
+    """docs/robustness.md's long-run table is ``long_run.py --table`` of the committed JSON
+    files (the runs' commands are printed above it)."""
+    long_run = script("long_run")
+    doc = published.ROBUSTNESS.read_text(encoding="utf-8")
+    block = doc.split("<!-- long-run-table:start -->\n")[1].split("\n<!-- long-run-table:end -->")[
+        0
+    ]
+    assert block == long_run.render_table(published.RESULTS)

@@ -234,11 +234,12 @@ def default_adaptation_gain(
     inverse-inertia-weighted Gram ``F = sum_j A_j^T A_j`` over the sampled states ``j``
     (:func:`regressor_samples` at the poses of ``scales``), ``Gamma = c (B + r I)^-1`` where
     ``B`` is ``F``'s block diagonal over the basis's blocks (:func:`parameter_blocks`: one
-    body's ten inertial parameters; every other column alone), ``r = EXCITED lambda_max(F)``
-    a ridge, and ``c = (kappa / 3)^2 / max_j lambda_max(A_j (B + r I)^-1 A_j^T)``: the fastest
-    sampled mode is at ``kappa / 3`` exactly, as a scalar gain would put it, while a heavy
-    body's parameters are no longer held back by a light body's.  ``kappa`` defaults to
-    ``scales.kappa``, the bandwidth
+    body's ten inertial parameters; every other column alone) and ``r = EXCITED
+    lambda_max(F)`` a ridge (a direction that no sample moves gets ``c / lambda_max(F)``
+    instead), and ``c`` puts the fastest sampled mode, ``max_j lambda_max(A_j Gamma A_j^T)``,
+    at ``(kappa / 3)^2`` exactly, as a scalar gain would, while a heavy body's parameters are
+    no longer held back by a
+    light body's.  ``kappa`` defaults to ``scales.kappa``, the bandwidth
     of the diagonal ``K_D``.
     """
     kappa = scales.kappa if kappa is None else kappa
@@ -248,13 +249,16 @@ def default_adaptation_gain(
         weighted += [lower.T @ y for y in regressor_samples(basis, q)]
     p = basis.p
     gram: FloatArray = sum((a.T @ a for a in weighted), np.zeros((p, p)))  # F, (p, p)
-    ridge = EXCITED * float(np.linalg.eigvalsh(gram).max())  # r [the units of F]
-    inverse = np.zeros_like(gram)  # (B + r I)^-1, block by block
+    top = float(np.linalg.eigvalsh(gram).max())
+    ridge = EXCITED * top  # r [the units of F]
+    shape = np.zeros_like(gram)  # Gamma / c, block by block
     for block in parameter_blocks(basis):
         w, u = np.linalg.eigh(gram[np.ix_(block, block)])
-        inverse[np.ix_(block, block)] = (u / (np.clip(w, 0.0, None) + ridge)) @ u.T
-    leverage = max(float(np.linalg.eigvalsh(a @ inverse @ a.T).max()) for a in weighted)
-    gamma = (kappa / 3.0) ** 2 / leverage * inverse
+        moved = w > top * len(w) * np.finfo(float).eps  # not zero to rounding
+        gain = np.where(moved, 1.0 / (np.clip(w, 0.0, None) + ridge), 1.0 / top)
+        shape[np.ix_(block, block)] = (u * gain) @ u.T
+    leverage = max(float(np.linalg.eigvalsh(a @ shape @ a.T).max()) for a in weighted)
+    gamma = (kappa / 3.0) ** 2 / leverage * shape
     return 0.5 * (gamma + gamma.T)
 
 
@@ -275,12 +279,16 @@ INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", 
 
 
 #: The ridge ``r`` of :func:`default_adaptation_gain`, relative to ``F``'s largest eigenvalue:
-#: a direction whose eigenvalue ``w`` of ``B`` is well above it is normalized (its gain about
-#: ``c / w``), and none gets more than ``c / r``, 1/EXCITED times the most-moved direction's.
-#: Without a ridge a direction that the samples barely move (at 1e-8 of the largest, on the
-#: Baxter's upper elbow) got a gain 1e8 times the rest, and off the samples, where it is
-#: moved more, its mode left the budget.  With it the fastest mode at seeded states off the
-#: samples stays at most 3.1 times ``kappa / 3`` on every registered arm and on the Baxter
+#: a direction whose eigenvalue ``w`` of ``B`` is well above it is normalized (gain about
+#: ``c / w``), and none gets more than ``c / r``, 1/EXCITED times the gain of the most-moved
+#: direction (a URDF prints its numbers to about four significant digits, so the samples
+#: resolve the energy of a direction to about 1e-4 of the largest).  Without the ridge a
+#: direction that the samples barely move (one of the Baxter's upper elbow, at 1e-8 of the
+#: largest) got a gain 1e8 times the rest, and the arm tracked at 13.7 mm instead of 0.002.
+#: A direction the samples do not move at all (``w`` zero to rounding: a Coriolis term of two
+#: joints' velocities at once, which no single-joint sample has) gets the least gain,
+#: ``c / lambda_max(F)``.  The fastest mode at seeded states off the samples is then at most
+#: 3.1 times ``kappa / 3`` on every registered arm and on the Baxter
 #: (``tests/test_adaptation_gain.py``).
 EXCITED = 1e-4
 
