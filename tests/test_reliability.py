@@ -288,7 +288,9 @@ def test_saturation_recovers_without_wind_up(twolink: Robot, circle: CircleTraje
 
     _, wound_up = _saturating_run(twolink, circle, NoFreeze, **PAPER_LAW)
     assert wound_up.weight_norm.max() > 100 * scale
-    assert wound_up.metrics()["rms_cart_last"] > 100 * m["rms_cart_last"]
+    clipped = (np.abs(wound_up.tau) >= LIMIT - 1e-9).any(axis=1)
+    assert clipped[wound_up.t > 3.0].all()  # it never leaves saturation
+    assert wound_up.metrics()["rms_cart_last"] > 10 * m["rms_cart_last"]
     assert np.abs(wound_up.tau).max() <= LIMIT + 1e-12
 
 
