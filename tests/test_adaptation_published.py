@@ -40,7 +40,7 @@ def test_the_counts_docs_state_are_the_tables() -> None:
     assert f"meets it on {met_i} of 10 arms too" in prose
     third = {arm: float(cells.split(", ")[2]) for arm, (cells, _) in default.items()}
     worst = max(third, key=third.__getitem__)
-    quoted = f"the xArm 7's, {third[worst]:.1e} rad".replace("e-04", "e-4")
+    quoted = f"the xArm 7's, {third[worst]:.1e} rad".replace("e-0", "e-")
     assert worst == "xarm7" and quoted in prose
     grid = script("delay_grid")
     merged = {}

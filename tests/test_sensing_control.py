@@ -119,9 +119,7 @@ def test_bound_estimate_does_not_drift_with_noise() -> None:
 def test_weights_do_not_drift_with_noise() -> None:
     """With 16-bit encoders the weights settle: the largest ||theta_hat - theta0|| of the
     fourth minute is within 1 % of the third's, and the bound does not burst (its fourth
-    minute's largest ||a_hat|| is at most the third's).  Without the weights' leak inside the
-    noise band (sigma_noise=0) they rose 2.7 % from the third minute to the fourth, at a
-    nearly constant 0.008 per minute up to 600 s (docs/sensing.md section 7)."""
+    minute's largest ||a_hat|| is at most the third's) (docs/sensing.md section 7)."""
     run = study.user_loop("twolink", "encoder16", "robust_fel", 240.0, window=60.0)
     theta = [w["theta"] for w in run.windows]
     a = [w["a"] for w in run.windows]
