@@ -21,13 +21,13 @@ from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10
 * ``Lambda = lambda I``, ``lambda`` the budget's (``min(40, 0.1 / dt)`` on an exact loop);
 * ``P = diag(m) / max(m)`` — the weight of the norm of the robust term
   (:class:`~rfel_pin.controllers.parts.WeightedNorm`);
-* ``Gamma = c B^+``, ``B`` the block diagonal, one block per body's ten inertial parameters,
-  of ``F = sum_j Y_j^T M_j^-1 Y_j`` (the basis's Gram weighted by the inverse inertia over
-  the sampled poses at gravity, unit accelerations and unit velocities), ``c`` such that the
-  adaptation loop ``M sdot = -Y theta_tilde``, ``theta_tilde_dot = -Gamma Y^T s`` oscillates
-  at most at ``kappa / 3``, the budget's adaptation frequency, at every sampled state
-  (:func:`default_adaptation_gain`): each body's parameters are scaled by the inertia they
-  move, not by the lightest body's;
+* ``Gamma = c (B + r I)^-1``, ``B`` the block diagonal (one block per body's ten inertial
+  parameters) of ``F = sum_j Y_j^T M_j^-1 Y_j``, the basis's Gram weighted by the inverse
+  inertia over the sampled poses at gravity, unit accelerations and unit velocities, ``r`` a
+  ridge, ``c`` such that the adaptation loop ``M sdot = -Y theta_tilde``,
+  ``theta_tilde_dot = -Gamma Y^T s`` oscillates at most at ``kappa / 3``, the budget's
+  adaptation frequency, at every sampled state (:func:`default_adaptation_gain`): each
+  body's parameters are scaled by the inertia they move, not by the lightest body's;
 * ``tau_scale = max_q ||g(q)||_inf`` over seeded configurations [N m] — the torque scale
   for the robust bound's adaptation rate ``gamma``.
 """
@@ -238,9 +238,8 @@ def default_adaptation_gain(
     lambda_max(F)`` a ridge (a direction that no sample moves gets ``c / lambda_max(F)``
     instead), and ``c`` puts the fastest sampled mode, ``max_j lambda_max(A_j Gamma A_j^T)``,
     at ``(kappa / 3)^2`` exactly, as a scalar gain would, while a heavy body's parameters are
-    no longer held back by a
-    light body's.  ``kappa`` defaults to ``scales.kappa``, the bandwidth
-    of the diagonal ``K_D``.
+    no longer held back by a light body's.  ``kappa`` defaults to ``scales.kappa``, the
+    bandwidth of the diagonal ``K_D``.
     """
     kappa = scales.kappa if kappa is None else kappa
     weighted = []  # A_j = L^T Y_j, (nv, p) each, with M^-1 = L L^T at the sample's pose
@@ -281,15 +280,12 @@ INERTIAL_FIELDS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", 
 #: The ridge ``r`` of :func:`default_adaptation_gain`, relative to ``F``'s largest eigenvalue:
 #: a direction whose eigenvalue ``w`` of ``B`` is well above it is normalized (gain about
 #: ``c / w``), and none gets more than ``c / r``, 1/EXCITED times the gain of the most-moved
-#: direction (a URDF prints its numbers to about four significant digits, so the samples
-#: resolve the energy of a direction to about 1e-4 of the largest).  Without the ridge a
-#: direction that the samples barely move (one of the Baxter's upper elbow, at 1e-8 of the
-#: largest) got a gain 1e8 times the rest, and the arm tracked at 13.7 mm instead of 0.002.
-#: A direction the samples do not move at all (``w`` zero to rounding: a Coriolis term of two
-#: joints' velocities at once, which no single-joint sample has) gets the least gain,
-#: ``c / lambda_max(F)``.  The fastest mode at seeded states off the samples is then at most
-#: 3.1 times ``kappa / 3`` on every registered arm and on the Baxter
-#: (``tests/test_adaptation_gain.py``).
+#: direction.  A URDF prints its numbers to about four significant digits, so the samples
+#: resolve the energy of a direction to about 1e-4 of the largest; a direction moved less is
+#: not one the samples can scale, and one barely moved at the samples may be moved far more
+#: elsewhere.  A direction the samples do not move at all (``w`` zero to rounding: a Coriolis
+#: term of two joints' velocities at once, which no single-joint sample has) gets the least
+#: gain, ``c / lambda_max(F)`` (docs/math.md §10.4).
 EXCITED = 1e-4
 
 
