@@ -146,17 +146,18 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "default Gamma's scale c twice too large",
         "rfel_pin/controllers/defaults.py",
-        (r"c = \(kappa / 3\.0\) \*\* 2 / leverage",),
-        "c = 2 * (kappa / 3.0) ** 2 / leverage",
+        (r"gamma = \(kappa / 3\.0\) \*\* 2 / leverage \* shape",),
+        "gamma = 2 * (kappa / 3.0) ** 2 / leverage * shape",
         ("tests/test_adaptation_gain.py::test_the_fastest_sampled_mode_is_a_third_of_kappa",),
     ),
     M(
-        "default Gamma's blocks: every direction normalized, rounding too",
+        "default Gamma's ridge all but removed (every moved direction normalized in full)",
         "rfel_pin/controllers/defaults.py",
-        (r"floor = float\(np\.abs\(gram\)\.max\(\)\) \* EXCITED\*\*2",),
-        "floor = 0.0",
+        (r"ridge = EXCITED \* top",),
+        "ridge = 1e-12 * EXCITED * top",
         (
-            "tests/test_adaptation_gain.py::test_a_direction_within_the_urdfs_rounding_gets_the_least_gain",
+            "tests/test_adaptation_gain.py"
+            "::test_no_gain_exceeds_the_least_by_more_than_the_ridge_allows",
         ),
     ),
     M(
