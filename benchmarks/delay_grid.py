@@ -121,18 +121,16 @@ def build(name: str, robot: Any, dt: float, loop: Any = None, norm: str = "defau
 
 
 def full_inverse_gain(ctrl: Any) -> np.ndarray:
-    """``Gamma = c F^+`` over all of ``F`` (``--gamma full-inverse``): the default's rule
-    (:func:`~rfel_pin.controllers.defaults.default_adaptation_gain`) without its blocks, so
-    that combinations of several bodies are normalized too (docs/math.md §10.4)."""
-    from rfel_pin.controllers.defaults import EXCITED, regressor_samples
+    """``Gamma = c F^+`` over all of ``F`` (``--gamma full-inverse``), the directions below
+    ``EXCITED**2`` of its largest entry at the least gain: the full pseudo-inverse, without the
+    blocks and the ridge of
+    :func:`~rfel_pin.controllers.defaults.default_adaptation_gain`, so that combinations of
+    several bodies are normalized too (docs/math.md §10.4)."""
+    from rfel_pin.controllers.defaults import EXCITED, weighted_gram
 
     sc = ctrl.scales
     kappa = sc.bandwidth if sc.coupled else sc.kappa
-    weighted = []
-    for q, m in zip(sc.poses, sc.mass_samples, strict=True):
-        lower = np.linalg.cholesky(np.linalg.inv(m))
-        weighted += [lower.T @ y for y in regressor_samples(ctrl.basis, q)]
-    gram = sum(a.T @ a for a in weighted)
+    weighted, gram = weighted_gram(ctrl.basis, sc)
     w, u = np.linalg.eigh(gram)
     on = w > float(np.abs(gram).max()) * EXCITED**2
     inverse = (u[:, on] / w[on]) @ u[:, on].T

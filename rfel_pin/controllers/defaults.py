@@ -242,12 +242,7 @@ def default_adaptation_gain(
     bandwidth of the diagonal ``K_D``.
     """
     kappa = scales.kappa if kappa is None else kappa
-    weighted = []  # A_j = L^T Y_j, (nv, p) each, with M^-1 = L L^T at the sample's pose
-    for q, m in zip(scales.poses, scales.mass_samples, strict=True):
-        lower = np.linalg.cholesky(np.linalg.inv(m))
-        weighted += [lower.T @ y for y in regressor_samples(basis, q)]
-    p = basis.p
-    gram: FloatArray = sum((a.T @ a for a in weighted), np.zeros((p, p)))  # F, (p, p)
+    weighted, gram = weighted_gram(basis, scales)
     top = float(np.linalg.eigvalsh(gram).max())
     ridge = EXCITED * top  # r [the units of F]
     shape = np.zeros_like(gram)  # Gamma / c, block by block
@@ -259,6 +254,19 @@ def default_adaptation_gain(
     leverage = max(float(np.linalg.eigvalsh(a @ shape @ a.T).max()) for a in weighted)
     gamma = (kappa / 3.0) ** 2 / leverage * shape
     return 0.5 * (gamma + gamma.T)
+
+
+def weighted_gram(basis: Basis, scales: RobotScales) -> tuple[list[FloatArray], FloatArray]:
+    """The sampled states' weighted regressors ``A_j = L^T Y_j`` (each ``(nv, p)``, ``M^-1 =
+    L L^T`` at the sample's pose; :func:`regressor_samples` at the poses of ``scales``) and
+    their Gram ``F = sum_j A_j^T A_j`` ``(p, p)``."""
+    weighted = []
+    for q, m in zip(scales.poses, scales.mass_samples, strict=True):
+        lower = np.linalg.cholesky(np.linalg.inv(m))
+        weighted += [lower.T @ y for y in regressor_samples(basis, q)]
+    p = basis.p
+    gram: FloatArray = sum((a.T @ a for a in weighted), np.zeros((p, p)))
+    return weighted, gram
 
 
 def parameter_blocks(basis: Basis) -> list[list[int]]:
