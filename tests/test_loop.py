@@ -277,3 +277,30 @@ def test_a_light_joint_is_raised_only_within_half_the_damping_limit(loop: Loop, 
     if loop == Loop.assumed(dt):  # D dt / 2 < kappa dt: no joint raised
         assert ratio == 1.0
         np.testing.assert_allclose(scales.m, raw, rtol=1e-12)
+
+
+def _slotine_li_phase_margin(k: float, lam: float, dt: float, periods: int) -> float:
+    """Phase margin [deg] of the sampled loop of ``edot`` under ``K_D s + M Lambda edot``
+    (docs/math.md §10.4, the bullet on Lambda), written here from its frequency response: a
+    unit inertia held over ``dt`` (position ``dt^2 (z + 1) / (2 (z - 1)^2)``, velocity
+    ``dt / (z - 1)`` per unit torque), fed back as ``(k + lam) edot + k lam e`` ``periods``
+    periods late."""
+    w = np.linspace(1e-4, math.pi, 400_001)  # [rad/period]
+    z = np.exp(1j * w)
+    position, velocity = dt * dt * (z + 1) / (2 * (z - 1) ** 2), dt / (z - 1)
+    L = z ** (-periods) * ((k + lam) * velocity + k * lam * position)
+    crossover = int(np.argmax(np.abs(L) < 1.0))
+    return math.degrees(math.pi + np.unwrap(np.angle(L))[crossover])
+
+
+@pytest.mark.parametrize("dt", [1e-3, 2e-3])
+def test_k_d_with_lambda_keeps_the_phase_margin_math_md_states(dt: float) -> None:
+    """docs/math.md §10.4: ``K_D`` at ``kappa = D`` with ``Lambda`` at ``2 kappa / 3`` keeps
+    about 25 degrees; where the delay does not set ``kappa`` (the caps do), more."""
+    for periods in range(9):
+        bw = loop_bandwidths(Loop(torque_delay=periods * dt), dt)
+        margin = _slotine_li_phase_margin(bw.kappa, bw.lam, dt, periods)
+        if bw.kappa == pytest.approx(bw.damping):
+            assert 24.5 <= margin <= 26.5, periods
+        else:
+            assert margin > 26.5, periods

@@ -137,3 +137,12 @@ def test_docs_long_run_table_is_what_its_json_files_give() -> None:
         0
     ]
     assert block == long_run.render_table(published.RESULTS)
+
+
+def test_docs_budget_table_is_what_the_loop_gives() -> None:
+    """docs/math.md §10.4's table of the loop budget is ``budget_table.py``'s rendering of
+    :func:`~rfel_pin.loop.loop_bandwidths` for its loops."""
+    budget_table = script("budget_table")
+    doc = budget_table.MATH.read_text(encoding="utf-8")
+    block = doc.split(budget_table.START)[1].split(budget_table.END)[0]
+    assert block == budget_table.render()
