@@ -23,6 +23,7 @@ from rfel_pin.controllers.parts import (
     DEFAULT_PARTS,
     BoundLeak,
     DesiredRegressor,
+    FittedDamping,
     HybridDamping,
     LayerCap,
     NoiseBand,
@@ -109,13 +110,18 @@ class _Reference:
             y = self.regressor(q_d, v_d, v_d, a_d)  # the model on the desired trajectory
         else:
             y = self.regressor(q, v, v_r, a_r)
-        tau = c.K_D @ s + y @ self.theta
+        zero = np.zeros(c.robot.nv)
+        if _part(c, FittedDamping) is not None and "K_D" in c.defaulted and c.scales.coupled:
+            # a coupled arm's default: kappa0 M0(q_d) s, M0 the URDF's (rnea's acceleration part)
+            kd_s = c.scales.bandwidth * (c.robot.rnea(q_d, zero, s) - c.robot.rnea(q_d, zero, zero))
+        else:
+            kd_s = c.K_D @ s
+        tau = kd_s + y @ self.theta
         if _part(c, HybridDamping) is not None:
             # the damping share max(0, 1 - noise_width w / ||edot||_P) of M0(q_d) Lambda
             # edot, M0 the URDF's inertia (rnea's acceleration part); the law keeps y
             ned = math.sqrt(e_dot @ c.P @ e_dot)
             share = max(0.0, 1.0 - width * w / ned) if ned > 0 else 0.0
-            zero = np.zeros(c.robot.nv)
             m0_lam_edot = c.robot.rnea(q_d, zero, c.Lambda @ e_dot) - c.robot.rnea(q_d, zero, zero)
             tau = tau + share * m0_lam_edot
         gamma = c.Gamma if isinstance(c.Gamma, float) else np.asarray(c.Gamma)
@@ -254,13 +260,23 @@ def test_copies_step_like_the_original(
 
 
 def test_signals_are_the_parts_of_the_torque(cached_robot: Callable[[str], Robot]) -> None:
-    """tau = tau_pd + tau_nn + tau_r to rounding, tau_pd = K_D s, tau_r along P s."""
+    """tau = tau_pd + tau_nn + tau_r to rounding, tau_pd = K_D s (the diagonal's, given; the
+    coupled Panda's default, kappa0 M0(q_d) s), tau_r along P s."""
     robot = cached_robot("panda")
-    ctrl = RobustFEL(robot, dt=1e-3, a0=(5.0, 1.0, 0.0))
-    for k, row in enumerate(_inputs(robot, 5)):
-        tau = ctrl.step(k * 1e-3, *row)
-    np.testing.assert_allclose(tau, ctrl.tau_pd + ctrl.tau_nn + ctrl.tau_r, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(ctrl.tau_pd, ctrl.K_D @ ctrl.s, rtol=1e-13, atol=1e-14)
+    rows = _inputs(robot, 5)
+    q_d, zero = rows[-1][2], np.zeros(robot.nv)
+    for K_D in (None, np.diag(np.linspace(5.0, 1.0, robot.nv))):
+        ctrl = RobustFEL(robot, dt=1e-3, a0=(5.0, 1.0, 0.0), K_D=K_D)
+        for k, row in enumerate(rows):
+            tau = ctrl.step(k * 1e-3, *row)
+        np.testing.assert_allclose(tau, ctrl.tau_pd + ctrl.tau_nn + ctrl.tau_r, rtol=0, atol=1e-12)
+        if K_D is None:
+            assert ctrl.scales.coupled  # under the assumed loop
+            m0_s = robot.rnea(q_d, zero, ctrl.s) - robot.rnea(q_d, zero, zero)  # M0(q_d) s
+            expected = ctrl.scales.bandwidth * m0_s
+        else:
+            expected = K_D @ ctrl.s
+        np.testing.assert_allclose(ctrl.tau_pd, expected, rtol=1e-12, atol=1e-12)
     ps = ctrl.P @ ctrl.s
     cos = ctrl.tau_r @ ps / (np.linalg.norm(ctrl.tau_r) * np.linalg.norm(ps))
     assert cos == pytest.approx(1.0, abs=1e-12)

@@ -45,7 +45,8 @@ class RobustFEL(SlotineLiController):
     DEFAULT_PARTS`, computes:
 
     * the norm of ``s`` in (19), (21) weighted by ``P = diag(m) / max(m)`` (``WeightedNorm``);
-    * the diagonal ``K_D`` fitted at the first step to ``M(q0)`` (``FittedDamping``);
+    * the diagonal ``K_D`` fitted at the first step to ``M(q0)``, or on an arm too coupled for
+      a diagonal gain ``K_D = kappa0 M0(q_d)`` at the desired pose (``FittedDamping``);
     * the layer no thinner than ``rho_hat^2 cap`` (``LayerCap``): once that floor exceeds
       ``Phi`` (it does within seconds, as ``Phi`` decays), the robust term inside the layer
       is the fixed linear gain ``tau_r = P s / cap``, whatever ``rho_hat`` is;
@@ -178,7 +179,10 @@ class RobustFEL(SlotineLiController):
             Y = hooks["regressor"][-1].regressor(self, Point(q, v, v_r, a_r, q_d, v_d, a_d))
         else:
             Y = self.basis.slotine_li(q, v, v_r, a_r)
-        tau_pd = self.K_D @ s  # (nv,) [N m]
+        K_D = self.K_D  # (nv, nv) [N m s/rad]
+        for part in hooks["damping_gain"]:
+            K_D = part.damping_gain(self, q_d)
+        tau_pd = K_D @ s  # (nv,) [N m]
         share = 0.0
         for part in hooks["damping"]:
             tau_h, share = part.damping(self, e_dot, q_d, band)

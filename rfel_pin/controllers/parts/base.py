@@ -12,6 +12,7 @@ numbers are the paper's equations)::
     norm(ctrl) -> P                   the weight of the norm of s in (19), (21): ||s||_P
     band(ctrl, s) -> float            the noise band of s [rad/s] (0 without such a part)
     regressor(ctrl, x) -> Y           where (20)'s Y is evaluated (default Y_SL(q, v, v_r, a_r))
+    damping_gain(ctrl, q_d) -> K_D    the gain of this period's K_D s in (10) (default ctrl.K_D)
     damping(ctrl, e_dot, q_d, band)   a torque added to K_D s [N m], and its share
     layer(Phi, rho_hat, band)         the layer (19) is evaluated in, at least Phi
     bound_error(s_norm, band)         the ||s|| that drives (21)
@@ -46,6 +47,7 @@ HOOKS = (
     "norm",
     "band",
     "regressor",
+    "damping_gain",
     "damping",
     "layer",
     "bound_error",
@@ -102,6 +104,11 @@ class Part:
 
     def regressor(self, ctrl: RobustFEL, x: Point) -> FloatArray:
         """The regressor ``Y`` (nv, p) of (20) and of ``tau_nn = Y theta_hat``."""
+        raise NotImplementedError
+
+    def damping_gain(self, ctrl: RobustFEL, q_d: FloatArray) -> FloatArray:
+        """The gain ``K_D`` [N m s/rad] (nv, nv) of this period's ``K_D s`` in (10), at the
+        desired pose ``q_d``."""
         raise NotImplementedError
 
     def damping(
