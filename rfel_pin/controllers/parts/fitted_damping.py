@@ -67,5 +67,6 @@ class FittedDamping(Part):
         """Put the unfitted default back if the fitted ``K_D`` is still in place."""
         if self.fitted is not None and ctrl.K_D is self.fitted and self.default is not None:
             ctrl.K_D = self.default
+            self.default = ctrl.K_D  # the object the gain now holds: fitted again at start
         self.fitted = None
         self.along_path = False
