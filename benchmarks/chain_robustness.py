@@ -234,7 +234,7 @@ def part_shaped(robot: Any) -> None:
 
 
 def part_defaults(robot: Any, seeds: list[int]) -> None:
-    """RobustFEL's defaults since docs/math.md §9.9: ``K_D = 60 M(q0)`` at the first step and
+    """RobustFEL's defaults since docs/math.md §9.9: ``K_D = 60 M0(q_d)`` at the desired pose and
     ``Gamma`` at 60 /s; against computed torque at its default gains (60 /s since §10)."""
     run(robot, "RobustFEL defaults", RobustFEL(robot, dt=DT), "nominal")
     for seed in [0, *seeds]:

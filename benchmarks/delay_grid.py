@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, list_robots, load_robot
-from rfel_pin.controllers.parts import DEFAULT_PARTS, LayerCap, WeightedNorm, replace
+from rfel_pin.controllers.parts import DEFAULT_PARTS, LayerCap, WeightedNorm, replace, without
 from rfel_pin.exceptions import RfelError
 
 FRICTION_V = 0.5  # [N m s/rad], every joint
@@ -476,6 +476,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--counts", type=int, default=COUNTS, help="encoder counts per revolution (> 0)"
     )
+    parser.add_argument(
+        "--without",
+        default="",
+        help="RobustFEL without these parts (class names, comma-separated): an ablation",
+    )
     parser.add_argument("--out", type=Path, help="write the table (markdown) here")
     parser.add_argument(
         "--paper-check", action="store_true", help="only the paper scenario (paper_check)"
@@ -523,6 +528,14 @@ def main(argv: list[str] | None = None) -> int:
     if not args.gamma_scale > 0:
         parser.error(f"--gamma-scale must be > 0; got {args.gamma_scale}")
     controllers = tuple(c for c in args.controllers.split(",") if c)
+    if args.without:
+        from rfel_pin.controllers import parts as part_classes
+
+        names = [n for n in args.without.split(",") if n]
+        unknown = [n for n in names if not isinstance(getattr(part_classes, n, None), type)]
+        if unknown:
+            parser.error(f"--without: no part named {', '.join(unknown)}")
+        PARTS[args.norm] = without(PARTS[args.norm], *(getattr(part_classes, n) for n in names))
     cells = []
     start = time.perf_counter()
     for arm in [a for a in args.arms.split(",") if a]:

@@ -170,9 +170,10 @@ def test_the_declared_delay_grid_is_what_docs_say_and_a_fresh_run_gives_its_row(
 
 def test_the_delay_grid_misses_docs_name_are_the_tables() -> None:
     """docs/sensing.md §9's list of misses (loops above computed torque's error / 3, per
-    arm, with their range of ratios; the Panda's torque-motion miss; the median ratio) and
-    the Panda margin check (its RobustFEL errors built for 1.5x the delays, over computed
-    torque's in the true loop) are what the committed tables give."""
+    arm, with their range of ratios; no torque-motion miss; the median ratio), the Panda's
+    four 500 Hz loops with 3-4 periods of delay it names, and the margin check of
+    benchmarks/results/fitted_damping_path.md (RobustFEL built for 1.5x the delays) are what
+    the committed tables give."""
     grid = script("delay_grid")
     doc = " ".join(grid.SENSING_DOC.read_text(encoding="utf-8").split())
     cells = [c for path in grid.DECLARED for c in grid.parse(path.read_text(encoding="utf-8"))]
@@ -182,24 +183,22 @@ def test_the_delay_grid_misses_docs_name_are_the_tables() -> None:
     ratios = {k: v["robust_fel"].rms / v["computed_torque"].rms for k, v in by_loop.items()}
     median = sorted(ratios.values())[len(ratios) // 2]
     assert f"on {sum(r <= 1 / 3 for r in ratios.values())} loops (median ratio {median:.2f})" in doc
-    for arm, label in (("panda", "4 loops"), ("so101", "6 loops")):
-        misses = sorted(r for k, r in ratios.items() if k[0] == arm and r > 1 / 3)
-        assert f"{label.split()[0]} loops, {misses[0]:.2f}x" in doc, arm
-        assert f"to {misses[-1]:.2f}x" in doc, arm
+    misses = sorted(r for k, r in ratios.items() if k[0] == "so101" and r > 1 / 3)
+    assert f"({len(misses)} loops, {misses[0]:.2f}x to {misses[-1]:.2f}x" in doc
     kinova = [r for k, r in ratios.items() if k[0] == "kinova" and r > 1 / 3]
     assert len(kinova) == 1 and f"({kinova[0]:.2f}x)" in doc
-    tv = [(k, v) for k, v in by_loop.items() if v["robust_fel"].tv > 2 * v["pd"].tv]
-    assert len(tv) == 1
-    ((_, worst),) = tv
-    share = worst["robust_fel"].tv / worst["pd"].tv
-    assert f"{share:.2f}x PD's torque motion, {worst['robust_fel'].tv:.1f} against" in doc
+    others = [k for k, r in ratios.items() if r > 1 / 3 and k[0] not in ("so101", "kinova")]
+    assert others == []
+    assert not [k for k, v in by_loop.items() if v["robust_fel"].tv > 2 * v["pd"].tv]
+    fixed = [r for k, r in ratios.items() if k[0] == "panda" and k[1:3] in ((2e-3, 3), (2e-3, 4))
+             and k[3] in (100.0, 200.0)]  # fmt: skip
+    assert len(fixed) == 4
+    assert f"it now tracks those loops at {min(fixed):.2f}x to {max(fixed):.2f}x" in doc
+    path_doc = grid.DECLARED[0].parent / "fitted_damping_path.md"
+    text = " ".join(path_doc.read_text(encoding="utf-8").split())
+    assert f"the 4 loops track at {min(fixed):.2f}–{max(fixed):.2f}x CT's error" in text
     margin_table = grid.DECLARED[0].parent / "delay_grid_panda_margin.md"
     margin = grid.parse(margin_table.read_text(encoding="utf-8"))
-    scaled = {(c.dt, c.delay, c.cutoff): c.rms for c in margin if c.controller == "robust_fel"}
-    true_ct = {k[1:]: v["computed_torque"].rms for k, v in by_loop.items() if k[0] == "panda"}
-    rel = [rms / true_ct[k] for k, rms in scaled.items()]
-    assert (
-        f"at {min(scaled.values()):.1e} to {max(scaled.values()):.1e} rad".replace("e-03", "e-3")
-        in doc
-    )
-    assert f"{min(rel):.2f} to {max(rel):.2f} of computed torque's error in the true loop" in doc
+    scaled = [c.rms for c in margin if c.controller == "robust_fel"]
+    stated = f"at {min(scaled):.1e} to {max(scaled):.1e} rad".replace("e-03", "e-3")
+    assert stated in text

@@ -16,8 +16,9 @@ from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10
   by the *coupling* ``A`` = the median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``),
   so ``kappa`` is lowered until the median over the sampled configurations is ``damping``.
   Where that would take ``kappa`` below half of the budget's, the diagonal fits only by
-  starving the heavy modes, and RobustFEL's default ``K_D`` takes the inertia's shape at its
-  first step instead (:func:`start_damping`: every mode then at the budget's ``kappa``);
+  starving the heavy modes, and RobustFEL's default ``K_D`` takes the inertia's shape
+  instead (:func:`start_damping`, and the desired pose's inertia at every period after:
+  every mode then at the budget's ``kappa``);
 * ``Lambda = lambda I``, ``lambda`` the budget's (``min(40, 0.1 / dt)`` on an exact loop);
 * ``P = diag(m) / max(m)`` — the weight of the norm of the robust term
   (:class:`~rfel_pin.controllers.parts.WeightedNorm`);
@@ -157,10 +158,10 @@ def start_damping(
     * Unless ``M`` is too coupled for a diagonal gain (:attr:`RobotScales.coupled`): its
       light relative modes would take the damping limit and starve the heavy whole-chain
       modes.  The default is then ``bandwidth M_start``: at ``q0`` every mode of ``s`` decays
-      at the budget's ``kappa``.
+      at the budget's ``kappa`` (:class:`~rfel_pin.controllers.parts.FittedDamping` then
+      takes ``bandwidth M0(q_d)`` at each period's desired pose).
 
-    Either way ``K_D`` is a constant SPD matrix from the first step on.  Returns ``K_D``
-    itself when it is kept unchanged.
+    Returns ``K_D`` itself when it is kept unchanged.
     """
     if scales.coupled:
         return scales.bandwidth * 0.5 * (M_start + M_start.T)
