@@ -18,7 +18,13 @@ import pytest
 from rfel_pin import Robot
 from rfel_pin.controllers import CONTROLLERS, Controller
 from rfel_pin.controllers.gains import Gain
-from rfel_pin.controllers.parts import DEFAULT_PARTS, NoiseBand, WeightedNorm, replace
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    FittedDamping,
+    NoiseBand,
+    WeightedNorm,
+    replace,
+)
 from rfel_pin.exceptions import InvalidGain
 
 STEPS_BEFORE, STEPS_AFTER = 15, 15
@@ -101,6 +107,9 @@ def test_changed_gain_equals_a_controller_built_with_it(
     built = {**options, **_gains_of(ctrl), gain: value}
     if name == "robust_fel":  # P, the norm's weight, is built from the WeightedNorm part
         built["parts"] = replace(DEFAULT_PARTS, WeightedNorm(built.pop("P")))
+        fitted = next(p for p in ctrl.parts if isinstance(p, FittedDamping))
+        if gain != "K_D" and fitted.along_path:  # K_D follows q_d: the default, not a constant
+            del built["K_D"]
     fresh = CONTROLLERS[name](robot, **built)
     fresh.step(0.0, *rows[0])  # the same start pose (RobustFEL's cap takes M there)
     fresh.theta_hat = ctrl.theta_hat.copy()
