@@ -14,9 +14,9 @@ from the loop's budget (:func:`rfel_pin.loop.loop_bandwidths`, docs/math.md §10
 * the fastest mode of ``s`` under ``K_D`` alone, ``lambda_max(M^-1 K_D)``, at most the budget's
   ``damping`` bandwidth: on a coupled ``M`` (far from diagonal) that number exceeds ``kappa``
   by the *coupling* ``A`` = the median of ``lambda_max(M^-1 diag m)`` (1 on a diagonal ``M``),
-  so ``kappa`` is lowered until the median over the sampled configurations is ``damping``.
-  Where that would take ``kappa`` below half of the budget's, the diagonal fits only by
-  starving the heavy modes, and RobustFEL's default ``K_D`` takes the inertia's shape
+  so ``kappa`` would be lowered until the median over the sampled configurations is
+  ``damping``.  Where that would take ``kappa`` below the budget's, the diagonal fits only by
+  slowing the heavy modes, and RobustFEL's default ``K_D`` takes the inertia's shape
   instead (:func:`start_damping`, and the desired pose's inertia at every period after:
   every mode then at the budget's ``kappa``);
 * ``Lambda = lambda I``, ``lambda`` the budget's (``min(40, 0.1 / dt)`` on an exact loop);
@@ -78,9 +78,9 @@ class RobotScales:
 
     @property
     def coupled(self) -> bool:
-        """Whether ``M`` is too coupled for a diagonal ``K_D``: fitting the damping limit would
-        take ``kappa`` below half of the budget's (``A bandwidth > 2 damping``)."""
-        return self.coupling * self.bandwidth > 2.0 * self.damping
+        """Whether ``M`` is too coupled for a diagonal ``K_D``: the diagonal fits the damping
+        limit only below the budget's ``kappa`` (``A bandwidth > damping``)."""
+        return self.coupling * self.bandwidth > self.damping
 
     @property
     def P(self) -> FloatArray:
