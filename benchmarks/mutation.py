@@ -380,6 +380,38 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
     ),
     M(
+        "FittedDamping holds the inertia's shape at the start pose (not along the path)",
+        FITTED,
+        (r"        self\.along_path = ctrl\.scales\.coupled",),
+        "        self.along_path = False",
+        (
+            "tests/test_fitted_damping.py::test_a_coupled_arm_is_damped_at_kappa0_all_along_the_path",
+        ),
+    ),
+    M(
+        "FittedDamping's path shape at the measured pose q, not the desired q_d",
+        ROBUST,
+        (r"K_D = part\.damping_gain\(self, q_d\)",),
+        "K_D = part.damping_gain(self, q)",
+        (
+            "tests/test_fitted_damping.py::test_a_coupled_arm_is_damped_at_kappa0_all_along_the_path",
+        ),
+    ),
+    M(
+        "FittedDamping forgets its default at reset (a second run left unfitted)",
+        FITTED,
+        (r"            self\.default = ctrl\.K_D  # the object the gain now holds",),
+        "            pass",
+        ("tests/test_fitted_damping.py::test_reset_forgets_the_path_shape",),
+    ),
+    M(
+        "coupled only where a diagonal would lose half of kappa (A kappa > 2 D)",
+        "rfel_pin/controllers/defaults.py",
+        (r"return self\.coupling \* self\.bandwidth > self\.damping",),
+        "return self.coupling * self.bandwidth > 2.0 * self.damping",
+        (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
+    ),
+    M(
         "LayerCap.layer returns Phi (no cap)",
         LAYER_CAP,
         (r"return max\(Phi, rho_hat \* rho_hat \* self\.cap\)",),

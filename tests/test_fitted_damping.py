@@ -35,14 +35,16 @@ def _modes(M: np.ndarray, K: np.ndarray) -> np.ndarray:
 
 
 def _damping_torques(ctrl: RobustFEL, path: CircleTrajectory, times: np.ndarray) -> list:
-    """(q_d, s, tau_pd) at each time, the arm on the path with a small velocity error (the
-    hybrid damping's share is then zero: its noise band is the first period's)."""
+    """(q, q_d, s, tau_pd) at each time, the arm near the path, with small position and velocity
+    errors (the hybrid damping's share is then zero after the first period: its noise band
+    is the first period's)."""
     out = []
     for k, t in enumerate(times):
         q_d, v_d, a_d = path.sample(float(t))
+        q = ctrl.robot.integrate(q_d, 1e-3 * np.sin(np.arange(ctrl.robot.nv) + k))
         v = v_d + 1e-3 * np.cos(np.arange(ctrl.robot.nv) + k)
-        sig = ctrl.compute(float(t), q_d, v, q_d, v_d, a_d)
-        out.append((q_d, sig.s, sig.tau_pd))
+        sig = ctrl.compute(float(t), q, v, q_d, v_d, a_d)
+        out.append((q, q_d, sig.s, sig.tau_pd))
     return out
 
 
@@ -58,12 +60,14 @@ def test_a_coupled_arm_is_damped_at_kappa0_all_along_the_path(
     assert ctrl.scales.coupled
     kappa0 = ctrl.scales.bandwidth
     times = np.linspace(0.0, 6.0, 31)
-    for k, (q_d, s, tau_pd) in enumerate(_damping_torques(ctrl, path, times)):
+    rows = _damping_torques(ctrl, path, times)
+    for k, (_, q_d, s, tau_pd) in enumerate(rows):
         M = _inertia(robot, q_d)
         if k:  # the first period's noise band is zero: the hybrid share is on
             np.testing.assert_allclose(tau_pd, kappa0 * M @ s, rtol=1e-9, atol=1e-9)
+    # ctrl.K_D holds the start pose's value, the first measured q's
+    np.testing.assert_allclose(ctrl.K_D, kappa0 * _inertia(robot, rows[0][0]), rtol=1e-9, atol=1e-9)
     q0 = path.sample(0.0)[0]
-    np.testing.assert_allclose(ctrl.K_D, kappa0 * _inertia(robot, q0), rtol=1e-9, atol=1e-9)
     # a constant kappa0 M(q0): the fastest mode over the path, in units of kappa0
     fastest = max(
         _modes(_inertia(robot, path.sample(float(t))[0]), _inertia(robot, q0))[-1]
@@ -88,7 +92,7 @@ def test_the_diagonal_and_the_users_gain_stay_constant(
         RobustFEL(robot, dt=DT, loop=LOOP, parts=without(DEFAULT_PARTS, FittedDamping)),
     ):
         rows = _damping_torques(ctrl, path, times)
-        for _, s, tau_pd in rows[1:]:
+        for _, _, s, tau_pd in rows[1:]:
             np.testing.assert_allclose(tau_pd, ctrl.K_D @ s, rtol=1e-12, atol=1e-12)
 
 
@@ -103,7 +107,7 @@ def test_reset_forgets_the_path_shape(cached_robot: Callable[[str], Robot]) -> N
     ctrl.reset()
     np.testing.assert_array_equal(ctrl.K_D, built)
     later = _damping_torques(ctrl, path, np.array([0.5, 0.502]))
-    q_d, s, tau_pd = later[1]
+    _, q_d, s, tau_pd = later[1]
     np.testing.assert_allclose(
         tau_pd, ctrl.scales.bandwidth * _inertia(robot, q_d) @ s, rtol=1e-9, atol=1e-9
     )

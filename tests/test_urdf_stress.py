@@ -192,8 +192,8 @@ def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
     """The coupling A, the median over the sampled poses of lambda_max(M^-1 diag m)
     (eigenvalues of M^-1 diag m by numpy), decides the inertia-shaped K_D: M is too coupled
     for a diagonal when fitting the exact loop's damping limit 1 / dt (2 sin(pi/6) / dt) would
-    take kappa = min(60, 0.15 / dt) below half, A kappa > 2 / dt.  The 5- and 12-joint chains
-    (A >= 50) are, at every dt; the registered arms are not at 1 and 2 ms."""
+    take kappa = min(60, 0.15 / dt) below itself, A kappa > 1 / dt.  The 5- and 12-joint
+    chains (A >= 50) are, at every dt; the registered arms are not at 1 ms (A <= 16.7)."""
     from rfel_pin.loading import list_robots
 
     robots = {name: load_robot(name) for name in list_robots()}
@@ -210,10 +210,10 @@ def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
         assert sc.coupling == pytest.approx(a, rel=1e-9), name
         chain = name.startswith("chain")
         kappa = min(60.0, 0.15 / dt)
-        assert sc.coupled == bool(a * kappa > 2.0 / dt), (name, a)
+        assert sc.coupled == bool(a * kappa > 1.0 / dt), (name, a)
         if chain:
             assert sc.coupled and a > 50, (name, a)
-        elif dt < 3e-3:
+        elif dt < 1.5e-3:
             assert not sc.coupled, (name, a)
 
 
