@@ -185,9 +185,7 @@ def test_the_delay_grid_misses_docs_name_are_the_tables() -> None:
     assert f"on {sum(r <= 1 / 3 for r in ratios.values())} loops (median ratio {median:.2f})" in doc
     misses = sorted(r for k, r in ratios.items() if k[0] == "so101" and r > 1 / 3)
     assert f"({len(misses)} loops, {misses[0]:.2f}x to {misses[-1]:.2f}x" in doc
-    kinova = [r for k, r in ratios.items() if k[0] == "kinova" and r > 1 / 3]
-    assert len(kinova) == 1 and f"({kinova[0]:.2f}x)" in doc
-    others = [k for k, r in ratios.items() if r > 1 / 3 and k[0] not in ("so101", "kinova")]
+    others = [k for k, r in ratios.items() if r > 1 / 3 and k[0] != "so101"]
     assert others == []
     assert not [k for k, v in by_loop.items() if v["robust_fel"].tv > 2 * v["pd"].tv]
     fixed = [r for k, r in ratios.items() if k[0] == "panda" and k[1:3] in ((2e-3, 3), (2e-3, 4))

@@ -25,9 +25,9 @@ class PD(PDTerm, Controller):
         K_v: damping [N m s/rad]; default ``kappa diag(m)``.
 
     When both gains are the defaults and the arm is too coupled for diagonal gains in this
-    loop, they take the inertia's shape ``M(q0)`` at the first step, as RobustFEL's ``K_D``
-    does (:func:`~rfel_pin.controllers.defaults.start_pd`); ``reset()`` restores the unfitted
-    defaults.
+    loop, they take the inertia's shape ``M(q0)`` at the first step and keep it
+    (:func:`~rfel_pin.controllers.defaults.start_pd`; RobustFEL's ``K_D`` follows the desired
+    pose instead); ``reset()`` restores the unfitted defaults.
     """
 
     name = "pd"
