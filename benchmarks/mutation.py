@@ -400,7 +400,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "FittedDamping forgets its default at reset (a second run left unfitted)",
         FITTED,
-        (r"            self\.default = ctrl\.K_D  # the object the gain now holds",),
+        (r"            self\.default = ctrl\.K_D  # the object the gain now holds.*",),
         "            pass",
         ("tests/test_fitted_damping.py::test_reset_forgets_the_path_shape",),
     ),
@@ -571,9 +571,9 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{STRESS}::test_default_damping_takes_the_inertia_shape_on_a_coupled_chain",),
     ),
     M(
-        "coupled once the fit would cut kappa to a fifth, not a half",
+        "coupled once the fit would cut kappa to a fifth, not at all",
         "rfel_pin/controllers/defaults.py",
-        (r"return self\.coupling \* self\.bandwidth > 2\.0 \* self\.damping",),
+        (r"return self\.coupling \* self\.bandwidth > self\.damping",),
         "return self.coupling * self.bandwidth > 5.0 * self.damping",
         (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
     ),
