@@ -156,3 +156,22 @@ def test_lambda_on_the_delay_grid_is_at_least_what_the_docs_say() -> None:
     text = " ".join(MATH.read_text().split())
     stated = float(re.search(r"against λ ≥ ([\d.]+) /s on every loop of the delay grid", text)[1])
     assert stated <= least < stated + 1
+
+
+def test_the_lyapunov_function_takes_the_periods_k_d(cached_robot: Callable[[str], Robot]) -> None:
+    """V (22) of a coupled arm's default uses K_D = kappa0 M0(q_d), as the law does: written
+    here with the estimates' errors zero, V = s^T M s / 2 + e^T Lambda K_D e + Phi / alpha."""
+    robot = cached_robot("panda")
+    path = CircleTrajectory(robot)
+    ctrl = RobustFEL(robot, dt=DT, loop=LOOP, theta0="nominal")
+    _damping_torques(ctrl, path, np.array([0.0, DT]))  # started: the shape is in place
+    q_d, v_d, _ = path.sample(0.3)
+    q = robot.integrate(q_d, 1e-2 * np.cos(np.arange(robot.nv)))
+    v = v_d + 1e-2 * np.sin(np.arange(robot.nv))
+    e, e_dot = robot.difference(q, q_d), v_d - v
+    s = e_dot + ctrl.Lambda @ e
+    M = _inertia(robot, q)
+    K_D = ctrl.scales.bandwidth * _inertia(robot, q_d)
+    expected = 0.5 * s @ M @ s + e @ ctrl.Lambda @ K_D @ e + ctrl.Phi / ctrl.alpha
+    got = ctrl.lyapunov(q, v, q_d, v_d, M, ctrl.theta_hat.copy(), ctrl.a_hat.copy())
+    assert got == pytest.approx(expected, rel=1e-10)

@@ -249,6 +249,8 @@ class RobustFEL(SlotineLiController):
             V = 1/2 s^T M s + e^T Lambda K_D e + 1/2 theta_tilde^T Gamma^-1 theta_tilde
                 + 1/2 a_tilde^T a_tilde / gamma + Phi / alpha
 
+        with ``K_D`` this period's (the parts' ``damping_gain`` at ``q_d``).
+
         Args:
             M: true inertia at ``q``.
             theta_true: true parameters in this basis.
@@ -257,9 +259,12 @@ class RobustFEL(SlotineLiController):
         e, _, s = self._filtered_error(q, v, q_d, v_d)
         a_t = np.zeros(3) if a_true is None else np.asarray(a_true, dtype=float)
         a_tilde = a_t - self.a_hat
+        K_D = self.K_D  # (nv, nv): this period's, as the law uses it
+        for part in self._hooks["damping_gain"]:
+            K_D = part.damping_gain(self, q_d)
         return (
             0.5 * float(s @ M @ s)
-            + float(e @ self.Lambda @ self.K_D @ e)
+            + float(e @ self.Lambda @ K_D @ e)
             + self._theta_energy(theta_true)
             + 0.5 * float(a_tilde @ a_tilde) / self.gamma
             + self.Phi / self.alpha
