@@ -8,6 +8,8 @@ import math
 import re
 from pathlib import Path
 
+from bench_scripts import script
+
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "benchmarks" / "results"
 
@@ -101,3 +103,59 @@ def test_the_mujoco_prose_is_the_equivalence_table() -> None:
     assert f"and {gap:.4f} rad on the Panda over 2 s" in doc
     assert f"MuJoCo's RMS error is {round(100 * (mj / pin - 1))} % larger" in doc
     assert math.isfinite(gap)
+
+
+def _chain_rows() -> dict[tuple[str, str, str], float]:
+    """benchmarks/results/chain_robustness/defaults.txt's 4 s rows: (controller, scenario,
+    seed) -> last-period error [mm]."""
+    rows = {}
+    text = (RESULTS / "chain_robustness" / "defaults.txt").read_text(encoding="utf-8")
+    for m in re.finditer(
+        r"^(\S+(?: \S+)?)\s+(nominal|full)\s+seed (\d)\s+4 s .*?last\s+([\d.]+) mm", text, re.M
+    ):
+        rows[(m[1], m[2], m[3])] = float(m[4])
+    return rows
+
+
+def test_the_chain_prose_is_the_chain_defaults_output() -> None:
+    """docs/urdf.md's and chain_robustness.md's figures of the 12-joint chain under the
+    defaults are the committed output of ``chain_robustness.py defaults``."""
+    rows = _chain_rows()
+    rfel = {s: rows[("RobustFEL defaults", "full", s)] for s in "012"}
+    ct = {s: rows[("ComputedTorque", "full", s)] for s in "012"}
+    nominal = rows[("RobustFEL defaults", "nominal", "0")]
+    doc = _prose("urdf.md")
+    assert f"gives {rfel['0']:.3f} mm against computed torque's {ct['0']:.3f}" in doc
+    assert f"{rfel['1']:.3f} against {ct['1']:.3f}, {rfel['2']:.3f} against {ct['2']:.3f}" in doc
+    assert f"and {nominal:.3f} mm nominal" in doc
+    study = " ".join((RESULTS / "chain_robustness.md").read_text(encoding="utf-8").split())
+    for s in "012":
+        ratio = rfel[s] / ct[s]
+        assert f"| full, seed {s} | {rfel[s]:.3f} | {ct[s]:.3f} | {ratio:.2f} |" in study
+        assert rfel[s] <= 1.0 and ratio <= 0.5  # the study's criterion
+
+
+def test_the_ablation_and_miss_prose_is_the_sensing_tables() -> None:
+    """docs/sensing.md: the torque motion of the robust term before the fix (the ablation's
+    two-link row) and the SO-101's PD and computed-torque errors over its missed loops."""
+    doc = _prose("sensing.md")
+    runs = json.loads((RESULTS / "sensing" / "ablation.json").read_text())
+    before = next(
+        r for r in runs if (r["arm"], r["controller"]) == ("twolink", "robust_fel_before")
+    )
+    assert f"before: {before['tv_parts']['tau_r']:.2f} N m per step on the two-link arm" in doc
+    grid = script("delay_grid")
+    cells = [c for path in grid.DECLARED for c in grid.parse(path.read_text(encoding="utf-8"))]
+    by_loop: dict[tuple, dict] = {}
+    for c in cells:
+        by_loop.setdefault((c.arm, c.dt, c.delay, c.cutoff), {})[c.controller] = c
+    missed = [
+        v for k, v in by_loop.items()
+        if k[0] == "so101" and v["robust_fel"].rms > v["computed_torque"].rms / 3
+    ]  # fmt: skip
+    pd = [v["pd"].rms for v in missed]
+    ct = [v["computed_torque"].rms for v in missed]
+    assert (
+        f"(PD {min(pd):.2f} to {max(pd):.2f} rad, "
+        f"computed torque {min(ct):.2f} to {max(ct):.2f} rad)" in doc
+    )

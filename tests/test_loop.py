@@ -8,6 +8,7 @@ its frequency response found numerically.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -304,3 +305,23 @@ def test_k_d_with_lambda_keeps_the_phase_margin_math_md_states(dt: float) -> Non
             assert 24.5 <= margin <= 26.5, periods
         else:
             assert margin > 26.5, periods
+
+
+def test_the_inertia_shape_lines_math_md_states() -> None:
+    """docs/math.md §10.4: the diagonal K_D gives way to the inertia's shape above the
+    coupling D / kappa: 16.7 at 1 kHz and 8.3 at 500 Hz without delay, 1.5 under the
+    assumed loop at 1 kHz; and the sampled loop of edot keeps 25.5 degrees where D sets kappa."""
+    text = " ".join((Path(__file__).resolve().parents[1] / "docs" / "math.md").read_text().split())
+    lines = [
+        loop_bandwidths(loop, dt).damping / loop_bandwidths(loop, dt).kappa
+        for loop, dt in ((Loop.exact(), 1e-3), (Loop.exact(), 2e-3), (Loop.assumed(1e-3), 1e-3))
+    ]
+    quoted = (
+        f"above `D/κ`: {lines[0]:.1f} at 1 kHz without delay, {lines[1]:.1f} at 500 Hz, "
+        f"{lines[2]:.1f} under"
+    )
+    assert quoted in text
+    bw = loop_bandwidths(Loop(torque_delay=6 * 2e-3), 2e-3)
+    assert bw.kappa == pytest.approx(bw.damping)
+    margin = _slotine_li_phase_margin(bw.kappa, bw.lam, 2e-3, 6)
+    assert f"its phase margin is {margin:.1f}°" in text

@@ -215,6 +215,12 @@ def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
             assert sc.coupled and a > 50, (name, a)
         elif dt < 1.5e-3:
             assert not sc.coupled, (name, a)
+    if dt == 2e-3:  # docs/math.md §10.4 names the registered arms above the 500 Hz line
+        arms = {n for n, r in robots.items() if not n.startswith("chain")}
+        shaped = {n for n in arms if robot_scales(robots[n], dt).coupled}
+        assert shaped == {"panda", "kinova", "xarm7", "z1", "so101"}
+        math_md = (Path(__file__).resolve().parents[1] / "docs" / "math.md").read_text()
+        assert "(the\nPanda, the Kinova, the xArm 7, the Z1 and the SO-101)" in math_md
 
 
 def test_default_diagonal_damping_is_lowered_to_the_budget_at_the_start_pose(
