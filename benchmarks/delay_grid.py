@@ -46,7 +46,14 @@ from typing import Any
 import numpy as np
 
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, list_robots, load_robot
-from rfel_pin.controllers.parts import DEFAULT_PARTS, LayerCap, WeightedNorm, replace, without
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    LayerCap,
+    Part,
+    WeightedNorm,
+    replace,
+    without,
+)
 from rfel_pin.exceptions import RfelError
 
 FRICTION_V = 0.5  # [N m s/rad], every joint
@@ -532,7 +539,8 @@ def main(argv: list[str] | None = None) -> int:
         from rfel_pin.controllers import parts as part_classes
 
         names = [n for n in args.without.split(",") if n]
-        unknown = [n for n in names if not isinstance(getattr(part_classes, n, None), type)]
+        found = {n: getattr(part_classes, n, None) for n in names}
+        unknown = [n for n, c in found.items() if not (isinstance(c, type) and issubclass(c, Part))]
         if unknown:
             parser.error(f"--without: no part named {', '.join(unknown)}")
         PARTS[args.norm] = without(PARTS[args.norm], *(getattr(part_classes, n) for n in names))

@@ -409,7 +409,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "rfel_pin/controllers/defaults.py",
         (r"return self\.coupling \* self\.bandwidth > self\.damping",),
         "return self.coupling * self.bandwidth > 2.0 * self.damping",
-        (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
+        (f"{STRESS}::test_the_diagonal_gives_way_where_it_would_have_to_be_lowered_below_kappa",),
     ),
     M(
         "LayerCap.layer returns Phi (no cap)",
@@ -575,14 +575,14 @@ MUTANTS: tuple[Mutant, ...] = (
         "rfel_pin/controllers/defaults.py",
         (r"return self\.coupling \* self\.bandwidth > self\.damping",),
         "return self.coupling * self.bandwidth > 5.0 * self.damping",
-        (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
+        (f"{STRESS}::test_the_diagonal_gives_way_where_it_would_have_to_be_lowered_below_kappa",),
     ),
     M(
         "coupling A taken as the share A kappa dt",
         "rfel_pin/controllers/defaults.py",
         (r"coupling = coupled / \(kappa \* dt\)",),
         "coupling = coupled",
-        (f"{STRESS}::test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d",),
+        (f"{STRESS}::test_the_diagonal_gives_way_where_it_would_have_to_be_lowered_below_kappa",),
     ),
     # ---- options
     M(

@@ -186,7 +186,7 @@ def test_default_damping_takes_the_inertia_shape_on_a_coupled_chain(tmp_path: Pa
 
 
 @pytest.mark.parametrize("dt", [1e-3, 2e-3, 4e-3])
-def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
+def test_the_diagonal_gives_way_where_it_would_have_to_be_lowered_below_kappa(
     tmp_path: Path, dt: float
 ) -> None:
     """The coupling A, the median over the sampled poses of lambda_max(M^-1 diag m)
@@ -216,11 +216,13 @@ def test_only_continuous_chains_count_as_too_coupled_for_a_diagonal_k_d(
         elif dt < 1.5e-3:
             assert not sc.coupled, (name, a)
     if dt == 2e-3:  # docs/math.md §10.4 names the registered arms above the 500 Hz line
-        arms = {n for n, r in robots.items() if not n.startswith("chain")}
+        arms = [n for n in robots if not n.startswith("chain")]
         shaped = {n for n in arms if robot_scales(robots[n], dt).coupled}
         assert shaped == {"panda", "kinova", "xarm7", "z1", "so101"}
         math_md = (Path(__file__).resolve().parents[1] / "docs" / "math.md").read_text()
-        assert "(the\nPanda, the Kinova, the xArm 7, the Z1 and the SO-101)" in math_md
+        assert "(the Panda, the Kinova, the xArm 7, the Z1 and the SO-101)" in " ".join(
+            math_md.split()
+        )
 
 
 def test_default_diagonal_damping_is_lowered_to_the_budget_at_the_start_pose(
