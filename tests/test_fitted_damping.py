@@ -175,3 +175,18 @@ def test_the_lyapunov_function_takes_the_periods_k_d(cached_robot: Callable[[str
     expected = 0.5 * s @ M @ s + e @ ctrl.Lambda @ K_D @ e + ctrl.Phi / ctrl.alpha
     got = ctrl.lyapunov(q, v, q_d, v_d, M, ctrl.theta_hat.copy(), ctrl.a_hat.copy())
     assert got == pytest.approx(expected, rel=1e-10)
+
+
+def test_a_gain_assigned_after_the_start_replaces_the_path_shape(
+    cached_robot: Callable[[str], Robot],
+) -> None:
+    """``ctrl.K_D = K`` on a started coupled default: from the next period the damping torque
+    is ``K s``, the path shape is dropped."""
+    robot = cached_robot("panda")
+    path = CircleTrajectory(robot)
+    ctrl = RobustFEL(robot, dt=DT, loop=LOOP)
+    _damping_torques(ctrl, path, np.array([0.0, DT]))
+    given = np.diag(np.linspace(8.0, 1.0, robot.nv))
+    ctrl.K_D = given
+    for _, _, s, tau_pd in _damping_torques(ctrl, path, np.array([0.5, 0.502, 0.504]))[1:]:
+        np.testing.assert_allclose(tau_pd, given @ s, rtol=1e-12, atol=1e-12)
