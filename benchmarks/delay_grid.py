@@ -39,6 +39,7 @@ import os
 import sys
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -127,6 +128,18 @@ def build(name: str, robot: Any, dt: float, loop: Any = None, norm: str = "defau
     return cls(robot, dt=dt, loop=loop)
 
 
+def scale_friction_gain(ctrl: Any, factor: float) -> np.ndarray:
+    """RobustFEL's ``Gamma`` with the rows and columns of its basis's friction columns (the
+    last ``2 nv``: viscous, then Coulomb) times ``sqrt(factor)``: the friction block times
+    ``factor``, its coupling to the other parameters times ``sqrt(factor)`` (still SPD)."""
+    basis = ctrl.basis
+    if not getattr(basis, "friction", False):
+        raise ValueError("--friction-gamma-scale: RobustFEL's basis has no friction columns")
+    root = np.ones(basis.p)
+    root[basis.p - 2 * basis.n :] = math.sqrt(factor)
+    return np.asarray(root[:, None] * ctrl.Gamma * root[None, :])
+
+
 def full_inverse_gain(ctrl: Any) -> np.ndarray:
     """``Gamma = c F^+`` over all of ``F`` (``--gamma full-inverse``), the directions below
     ``EXCITED**2`` of its largest entry at the least gain: the full pseudo-inverse, without the
@@ -165,10 +178,14 @@ def run(
     gamma_scale: float = 1.0,
     gamma: str = "default",
     scale: float = 1.0,
+    friction_gamma_scale: float = 1.0,
+    observer: Callable[[float, Any], None] | None = None,
 ) -> Cell:
     """One run of the loop of the module docstring, with encoders of ``counts`` per
     revolution (and RobustFEL's ``Gamma`` ``gamma_scale`` times its default, or times
-    :func:`full_inverse_gain` with ``gamma="full-inverse"``)."""
+    :func:`full_inverse_gain` with ``gamma="full-inverse"``; its friction columns' block
+    of ``Gamma`` then ``friction_gamma_scale`` times that).  ``observer(t, controller)``, when
+    given, is called after every step."""
     robot = load_robot(arm)
     if gains == "derived":
         ctrl = derived_controller(controller, robot, dt, delay, cutoff, norm, scale)
@@ -178,6 +195,8 @@ def run(
         ctrl.Gamma = full_inverse_gain(ctrl)
     if controller == "robust_fel" and gamma_scale != 1.0:
         ctrl.Gamma = gamma_scale * ctrl.Gamma
+    if controller == "robust_fel" and friction_gamma_scale != 1.0:
+        ctrl.Gamma = scale_friction_gain(ctrl, friction_gamma_scale)
     plant = Plant(robot, friction_v=FRICTION_V)
     traj = trajectory(robot)
     q_d, _, _ = traj.sample(0.0)
@@ -208,6 +227,8 @@ def run(
         except RfelError:
             diverged = t
             break
+        if observer is not None:
+            observer(t, ctrl)
         if prev is not None:
             tv += float(np.abs(tau_cmd - prev).sum())
         prev = tau_cmd
@@ -469,6 +490,12 @@ def main(argv: list[str] | None = None) -> int:
         "--gamma-scale", type=float, default=1.0, help="RobustFEL's Gamma times this (> 0)"
     )
     parser.add_argument(
+        "--friction-gamma-scale",
+        type=float,
+        default=1.0,
+        help="RobustFEL's Gamma on its friction columns times this (> 0): an experiment",
+    )
+    parser.add_argument(
         "--gamma",
         choices=("default", "full-inverse"),
         default="default",
@@ -534,6 +561,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--declared-scale must be > 0; got {args.declared_scale}")
     if not args.gamma_scale > 0:
         parser.error(f"--gamma-scale must be > 0; got {args.gamma_scale}")
+    if not args.friction_gamma_scale > 0:
+        parser.error(f"--friction-gamma-scale must be > 0; got {args.friction_gamma_scale}")
     controllers = tuple(c for c in args.controllers.split(",") if c)
     if args.without:
         from rfel_pin.controllers import parts as part_classes
@@ -563,6 +592,7 @@ def main(argv: list[str] | None = None) -> int:
                             args.gamma_scale,
                             args.gamma,
                             args.declared_scale,
+                            args.friction_gamma_scale,
                         )
                         cells.append(c)
                         print(f"{arm} dt={dt:g} d={delay} f={cutoff:g} {name}: {fmt(c)}",
