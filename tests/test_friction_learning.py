@@ -101,8 +101,8 @@ def test_the_friction_columns_sampled_frequency_is_within_the_budget() -> None:
     inverse = np.max([np.diag(np.linalg.inv(m)) for m in ctrl.scales.mass_samples], axis=0)
     omega = np.sqrt(np.diag(ctrl.Gamma)[p - 2 * n : p - n] * inverse)
     row = next(r for r in _rows("friction_learning_default.md") if r["loop"] == LOOP)
-    # the table's frequencies are those of the controller after its first step; this one has
-    # not started, and on the SO-101 at 1 kHz the start changes neither K_D's shape nor Gamma
+    # the table's controller had run; Gamma and the mass samples are set at construction, so
+    # this unstarted one has the same
     assert np.allclose(omega / loop_bandwidths(ctrl.loop, LOOP[0]).adaptation, row["share"],
                        atol=6e-4)  # fmt: skip
 
