@@ -62,8 +62,7 @@ def predicted_rates(ctrl: Any, robot: Any) -> tuple[np.ndarray, np.ndarray]:
     traj = grid.trajectory(robot)
     speeds = np.array([traj.sample(t)[1] for t in np.linspace(0.0, grid.DURATION, 601)])
     mean_square = (speeds**2).mean(axis=0)
-    K_D = np.asarray(ctrl.K_D, dtype=float)
-    K_D = np.diag(K_D) if K_D.ndim == 1 else K_D
+    K_D = np.asarray(ctrl.K_D, dtype=float)  # (nv, nv): the gain is stored as a matrix
     damped = np.diag(np.linalg.inv(K_D + grid.FRICTION_V * np.eye(robot.nv)))
     bare = np.diag(np.linalg.inv(K_D))
     return gain * mean_square * damped, gain * mean_square * bare
