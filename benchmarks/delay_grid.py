@@ -49,6 +49,7 @@ import numpy as np
 from rfel_pin import PD, CircleTrajectory, ComputedTorque, Plant, RobustFEL, list_robots, load_robot
 from rfel_pin.controllers.parts import (
     DEFAULT_PARTS,
+    FrictionIdentifier,
     LayerCap,
     Part,
     WeightedNorm,
@@ -110,10 +111,12 @@ def derived_controller(
     return build(name, robot, dt, loop, norm)
 
 
-#: RobustFEL's parts: the defaults, or (``--norm inertia``) with ``WeightedNorm(P="inertia")``.
+#: RobustFEL's parts: the defaults, or (``--norm inertia``) with ``WeightedNorm(P="inertia")``,
+#: or (``--norm friction``) with the ``FrictionIdentifier`` added.
 PARTS = {
     "default": DEFAULT_PARTS,
     "inertia": replace(DEFAULT_PARTS, WeightedNorm(P="inertia")),
+    "friction": (*DEFAULT_PARTS, FrictionIdentifier()),
 }
 
 

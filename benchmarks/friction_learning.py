@@ -28,7 +28,7 @@ samples (:func:`~rfel_pin.controllers.defaults.regressor_samples`),
 Usage::
 
     python benchmarks/friction_learning.py [--arm so101] [--loops 0.002:4:20,...] \\
-        [--friction-gamma-scale 1] [--out FILE]
+        [--friction-gamma-scale 1] [--norm default|friction] [--out FILE]
 """
 
 from __future__ import annotations
@@ -76,10 +76,12 @@ def budget_share(ctrl: Any) -> np.ndarray:
     return np.sqrt(gain * inverse) / loop_bandwidths(ctrl.loop, ctrl.dt).adaptation
 
 
-def measure(arm: str, dt: float, delay: int, cutoff: float, scale: float) -> dict[str, Any]:
+def measure(
+    arm: str, dt: float, delay: int, cutoff: float, scale: float, norm: str = "default"
+) -> dict[str, Any]:
     """One RobustFEL run of the grid's loop: its figures, the friction weights at the end,
     and the predicted rates (with the friction block of ``Gamma`` ``scale`` times its
-    default)."""
+    default, and the parts ``delay_grid.PARTS[norm]``)."""
     robot = load_robot(arm)
     seen: dict[str, Any] = {}
 
@@ -88,7 +90,7 @@ def measure(arm: str, dt: float, delay: int, cutoff: float, scale: float) -> dic
 
     cell = grid.run(
         arm, dt, delay, cutoff, "robust_fel", gains="derived",
-        friction_gamma_scale=scale, observer=observer,
+        friction_gamma_scale=scale, observer=observer, norm=norm,
     )  # fmt: skip
     ctrl = seen["ctrl"]
     viscous, coulomb = friction_columns(ctrl)
@@ -109,7 +111,9 @@ def _vector(x: np.ndarray, fmt: str = ".3g") -> str:
     return " ".join(format(float(v), fmt) for v in x)
 
 
-def report(arm: str, loops: list[tuple[float, int, float]], scale: float) -> str:
+def report(
+    arm: str, loops: list[tuple[float, int, float]], scale: float, norm: str = "default"
+) -> str:
     """A markdown table, one row per loop."""
     rows = [
         "| dt [ms] | delay [periods] | filter [Hz] | RobustFEL RMS / CT RMS | viscous "
@@ -118,7 +122,7 @@ def report(arm: str, loops: list[tuple[float, int, float]], scale: float) -> str
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for dt, delay, cutoff in loops:
-        m = measure(arm, dt, delay, cutoff, scale)
+        m = measure(arm, dt, delay, cutoff, scale, norm)
         ratio = m["cell"].rms / m["ct"].rms
         learned = 1.0 - np.exp(-grid.DURATION * m["r"])
         rows.append(
@@ -140,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
         help="dt:delay:cutoff, comma-separated",
     )
     parser.add_argument("--friction-gamma-scale", type=float, default=1.0)
+    parser.add_argument(
+        "--norm", choices=tuple(grid.PARTS), default="default", help="delay_grid.PARTS"
+    )
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
     if not args.friction_gamma_scale > 0:
@@ -148,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     for item in (x for x in args.loops.split(",") if x):
         dt, delay, cutoff = item.split(":")
         loops.append((float(dt), int(delay), float(cutoff)))
-    text = report(args.arm, loops, args.friction_gamma_scale)
+    text = report(args.arm, loops, args.friction_gamma_scale, args.norm)
     if args.out:
         command = "python benchmarks/friction_learning.py " + " ".join(argv or sys.argv[1:])
         args.out.write_text(f"Made by `{command}`.\n\n{text}\n", encoding="utf-8")

@@ -175,8 +175,9 @@ class RobustFEL(SlotineLiController):
         for part in hooks["band"]:
             band = part.band(self, s)
         # the learned model: Y theta = M a_r + C(q, v) v_r + g (+ friction), Y is (nv, p)
+        x = Point(q, v, v_r, a_r, q_d, v_d, a_d)
         if hooks["regressor"]:
-            Y = hooks["regressor"][-1].regressor(self, Point(q, v, v_r, a_r, q_d, v_d, a_d))
+            Y = hooks["regressor"][-1].regressor(self, x)
         else:
             Y = self.basis.slotine_li(q, v, v_r, a_r)
         K_D = self.K_D  # (nv, nv) [N m s/rad]
@@ -201,6 +202,8 @@ class RobustFEL(SlotineLiController):
         tau_r = robust_term(rho_hat, P_s, s_norm, Phi_eff)  # (nv,) [N m]
         # (10) the torque [N m]
         tau = tau_pd + tau_nn + tau_r
+        for part in hooks["torque"]:
+            part.torque(self, x, tau)
         if all(part.learns(self.saturated) for part in hooks["learns"]):
             # (20) theta_hat_dot = Gamma Y^T s, one Euler step
             theta = self.theta_hat + self.dt * _times(self.Gamma, Y.T @ s)

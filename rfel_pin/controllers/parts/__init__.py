@@ -15,6 +15,7 @@ from collections.abc import Iterable
 from .base import HOOKS, Part, Point, implements
 from .desired_regressor import DesiredRegressor
 from .fitted_damping import FittedDamping
+from .friction_identifier import FrictionIdentifier
 from .hybrid_damping import HybridDamping, damping_share
 from .layer_cap import LayerCap, inverse_inertia
 from .leaks import BoundLeak, WeightLeak
@@ -64,6 +65,7 @@ __all__ = [
     "BoundLeak",
     "DesiredRegressor",
     "FittedDamping",
+    "FrictionIdentifier",
     "HybridDamping",
     "LayerCap",
     "LoopWatch",

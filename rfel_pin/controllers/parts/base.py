@@ -15,6 +15,7 @@ numbers are the paper's equations)::
     damping_gain(ctrl, q_d) -> K_D    the gain of this period's K_D s in (10) (default ctrl.K_D)
     damping(ctrl, e_dot, q_d, band)   a torque added to K_D s [N m], and its share
     layer(Phi, rho_hat, band)         the layer (19) is evaluated in, at least Phi
+    torque(ctrl, x, tau)              sees the measured state and the period's torque (10)
     bound_error(s_norm, band)         the ||s|| that drives (21)
     bound_rate(a_dot, a_hat)          (21)'s rate, changed
     weights(ctrl, theta, s_norm, band) the weights after (20)'s Euler step
@@ -50,6 +51,7 @@ HOOKS = (
     "damping_gain",
     "damping",
     "layer",
+    "torque",
     "bound_error",
     "bound_rate",
     "weights",
@@ -120,6 +122,10 @@ class Part:
     def layer(self, Phi: float, rho_hat: float, band: float) -> float:
         """The boundary layer (19) is evaluated in, given the layer so far."""
         return Phi
+
+    def torque(self, ctrl: RobustFEL, x: Point, tau: FloatArray) -> None:
+        """Sees the period's measured state and reference (``x``) and its torque ``tau``
+        [N m] (nv,) of (10), before the learning laws integrate."""
 
     def bound_error(self, s_norm: float, band: float) -> float:
         """The size of ``s`` that drives the bound law (21)."""

@@ -1,0 +1,160 @@
+"""The FrictionIdentifier part: its fit against the plant's own friction, the alignment with
+the declared torque delay, the proof's decrease of the weights' energy written here, the
+periods a saturation leaves out, and the SO-101 loop it closes."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+import pytest
+from bench_scripts import script
+
+from rfel_pin import CircleTrajectory, Plant, RobustFEL, load_robot
+from rfel_pin.controllers.parts import DEFAULT_PARTS, FrictionIdentifier
+from rfel_pin.exceptions import InvalidInput
+from rfel_pin.loop import Loop, loop_bandwidths
+
+B = 0.5  # the plant's viscous friction [N m s/rad], every joint
+DT = 0.001
+
+
+def _controller(robot, torque_periods: int = 0) -> RobustFEL:
+    loop = Loop(torque_delay=torque_periods * DT)
+    parts = (*DEFAULT_PARTS, FrictionIdentifier())
+    return RobustFEL(robot, dt=DT, loop=loop, theta0="nominal", parts=parts)
+
+
+def _identifier(ctrl: RobustFEL) -> FrictionIdentifier:
+    (part,) = [p for p in ctrl.parts if isinstance(p, FrictionIdentifier)]
+    return part
+
+
+def _track(ctrl: RobustFEL, duration: float, delay: int = 0, saturate_at: int = -1) -> None:
+    """The paper's circle in a loop of exact sensors whose torque is applied ``delay`` periods
+    late; at step ``saturate_at`` the controller is told the torque clipped."""
+    robot = ctrl.robot
+    plant = Plant(robot, friction_v=B)
+    traj = CircleTrajectory.paper(robot)
+    q, _, _ = traj.sample(0.0)
+    q, v = np.array(q, dtype=float), np.zeros(robot.nv)
+    line: deque[np.ndarray] = deque()
+    substeps = plant.auto_substeps(q, DT)
+    for k in range(int(round(duration / DT))):
+        t = k * DT
+        q_d, v_d, a_d = traj.sample(t)
+        line.append(np.array(ctrl.step(t, q, v, q_d, v_d, a_d)))
+        u = line.popleft() if len(line) > delay else np.zeros(robot.nv)
+        u, clipped = plant.saturate(u)
+        ctrl.report_saturation(clipped or k == saturate_at)
+        q, v = plant.advance(q, v, u, t, DT, substeps)
+
+
+@pytest.fixture(scope="module")
+def twolink():
+    return load_robot("twolink")
+
+
+def test_fits_the_plants_friction_on_the_exact_loop(twolink) -> None:
+    ctrl = _controller(twolink)
+    _track(ctrl, 3.0)
+    part = _identifier(ctrl)
+    viscous, coulomb = part.fit[: twolink.nv], part.fit[twolink.nv :]
+    np.testing.assert_allclose(viscous, B, rtol=0.02)
+    assert np.abs(coulomb).max() < 0.01  # [N m]: the plant has none
+    # the weights' friction columns have followed the fit
+    np.testing.assert_allclose(ctrl.theta_hat[part.F][: twolink.nv], B, rtol=0.02)
+
+
+def test_the_declared_torque_delay_aligns_the_fit(twolink) -> None:
+    declared = _controller(twolink, torque_periods=3)
+    _track(declared, 3.0, delay=3)
+    np.testing.assert_allclose(_identifier(declared).fit[: twolink.nv], B, rtol=0.02)
+    # the same loop declared without its delay pairs each torque with the wrong motion
+    undeclared = _controller(twolink, torque_periods=0)
+    with pytest.warns(Warning):
+        _track(undeclared, 3.0, delay=3)
+    assert np.abs(_identifier(undeclared).fit[: twolink.nv] - B).max() > 0.2 * B
+
+
+@pytest.mark.parametrize("coupled", [True, False])
+def test_the_pull_lowers_the_weights_energy_as_the_proof_says(twolink, coupled: bool) -> None:
+    """With the fit exact, one pull step changes ``E = 1/2 theta_tilde^T Gamma^-1
+    theta_tilde`` by ``-(h - h^2/2) theta_tilde_F^T Gamma_FF^-1 theta_tilde_F``, ``h = dt
+    sigma``, for any SPD ``Gamma`` (written here from the docstring's pull)."""
+    ctrl = _controller(twolink)
+    rng = np.random.default_rng(3)
+    p = ctrl.basis.p
+    if coupled:
+        A = rng.normal(size=(p, p))
+        ctrl.Gamma = A @ A.T / p + 0.1 * np.eye(p)  # SPD, friction block coupled to the rest
+    else:
+        ctrl.Gamma = 0.7
+    _track(ctrl, 0.002)  # started: the part's rates derived
+    part = _identifier(ctrl)
+    theta_true = rng.normal(size=p)
+    part.fit = theta_true[part.F].copy()
+    theta = theta_true + rng.normal(size=p)
+    after = part.weights(ctrl, theta, 0.0, 0.0)
+    Gamma = np.eye(p) * ctrl.Gamma if np.isscalar(ctrl.Gamma) else ctrl.Gamma
+
+    def energy(th: np.ndarray) -> float:
+        tt = theta_true - th
+        return 0.5 * float(tt @ np.linalg.solve(Gamma, tt))
+
+    tt_F = (theta_true - theta)[part.F]
+    h = DT * loop_bandwidths(ctrl.loop, DT).adaptation
+    Gamma_FF = Gamma[np.ix_(part.F, part.F)]
+    expected = -(h - 0.5 * h * h) * float(tt_F @ np.linalg.solve(Gamma_FF, tt_F))
+    assert expected < 0.0
+    assert energy(after) - energy(theta) == pytest.approx(expected, rel=1e-9)
+
+
+def test_a_saturation_leaves_the_next_periods_out_of_the_fit(twolink) -> None:
+    ctrl = _controller(twolink)
+    part = _identifier(ctrl)
+    _track(ctrl, 0.5, saturate_at=499)  # the last period's torque reported clipped
+    held = part.info.copy()
+    rate = loop_bandwidths(ctrl.loop, DT).adaptation
+    left_out = 2 + math.ceil(3.0 / (rate * DT))  # the applied torque's age + 1, the memory
+    robot = ctrl.robot
+    traj = CircleTrajectory.paper(robot)
+    q, v = traj.sample(0.5)[0], np.full(robot.nv, 0.1)
+    for k in range(left_out + 2):
+        t = 0.5 + k * DT
+        ctrl.step(t, q, v + 1e-3 * k, *traj.sample(t))
+        ctrl.report_saturation(False)
+        if k < left_out - 1:
+            np.testing.assert_array_equal(part.info, held)
+    assert not np.array_equal(part.info, held)
+
+
+def test_reset_forgets_the_fit(twolink) -> None:
+    ctrl = _controller(twolink)
+    _track(ctrl, 0.3)
+    part = _identifier(ctrl)
+    assert np.abs(part.info).max() > 0
+    ctrl.reset()
+    part = _identifier(ctrl)
+    np.testing.assert_array_equal(part.fit, ctrl.theta0[part.F])
+    assert not part.info.any() and not part.torques
+
+
+def test_a_basis_without_friction_columns_is_a_typed_error(twolink) -> None:
+    with pytest.raises(InvalidInput, match="friction columns"):
+        RobustFEL(twolink, dt=DT, basis="pinocchio-rigid", parts=(FrictionIdentifier(),))
+
+
+def test_it_closes_the_so101_loop_the_defaults_miss() -> None:
+    """The delay grid's worst SO-101 loop (2 ms, 4 periods of torque delay, 20 Hz filter):
+    RobustFEL with the part added tracks below computed torque's error / 3, its torque moving
+    at most 2x PD's per step."""
+    grid = script("delay_grid")
+    loop = (0.002, 4, 20.0)
+    ct = grid.run("so101", *loop, "computed_torque", gains="derived")
+    pd = grid.run("so101", *loop, "pd", gains="derived")
+    rfel = grid.run("so101", *loop, "robust_fel", gains="derived", norm="friction")
+    assert rfel.diverged is None
+    assert rfel.rms <= ct.rms / 3.0
+    assert rfel.tv <= 2.0 * pd.tv
