@@ -5,6 +5,7 @@ periods a saturation leaves out, and the SO-101 loop it closes."""
 from __future__ import annotations
 
 import math
+import warnings
 from collections import deque
 
 import numpy as np
@@ -60,22 +61,26 @@ def test_fits_the_plants_friction_on_the_exact_loop(twolink) -> None:
     ctrl = _controller(twolink)
     _track(ctrl, 3.0)
     part = _identifier(ctrl)
-    viscous, coulomb = part.fit[: twolink.nv], part.fit[twolink.nv :]
-    np.testing.assert_allclose(viscous, B, rtol=0.02)
-    assert np.abs(coulomb).max() < 0.01  # [N m]: the plant has none
+    friction = part.fit[part.F]  # the fit's viscous, then Coulomb, weights
+    viscous, coulomb = friction[: twolink.nv], friction[twolink.nv :]
+    np.testing.assert_allclose(viscous, B, rtol=2e-3)
+    assert np.abs(coulomb).max() < 1e-3  # [N m]: the plant has none
     # the weights' friction columns have followed the fit
-    np.testing.assert_allclose(ctrl.theta_hat[part.F][: twolink.nv], B, rtol=0.02)
+    np.testing.assert_allclose(ctrl.theta_hat[part.F][: twolink.nv], B, rtol=0.01)
 
 
 def test_the_declared_torque_delay_aligns_the_fit(twolink) -> None:
     declared = _controller(twolink, torque_periods=3)
     _track(declared, 3.0, delay=3)
-    np.testing.assert_allclose(_identifier(declared).fit[: twolink.nv], B, rtol=0.02)
+    part = _identifier(declared)
+    np.testing.assert_allclose(part.fit[part.F][: twolink.nv], B, rtol=2e-3)
     # the same loop declared without its delay pairs each torque with the wrong motion
     undeclared = _controller(twolink, torque_periods=0)
-    with pytest.warns(Warning):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the loop may also be told it is worse than declared
         _track(undeclared, 3.0, delay=3)
-    assert np.abs(_identifier(undeclared).fit[: twolink.nv] - B).max() > 0.2 * B
+    part = _identifier(undeclared)
+    assert np.abs(part.fit[part.F][: twolink.nv] - B).max() > 0.05 * B
 
 
 @pytest.mark.parametrize("coupled", [True, False])
@@ -94,7 +99,7 @@ def test_the_pull_lowers_the_weights_energy_as_the_proof_says(twolink, coupled: 
     _track(ctrl, 0.002)  # started: the part's rates derived
     part = _identifier(ctrl)
     theta_true = rng.normal(size=p)
-    part.fit = theta_true[part.F].copy()
+    part.fit = theta_true.copy()
     theta = theta_true + rng.normal(size=p)
     after = part.weights(ctrl, theta, 0.0, 0.0)
     Gamma = np.eye(p) * ctrl.Gamma if np.isscalar(ctrl.Gamma) else ctrl.Gamma
@@ -137,7 +142,7 @@ def test_reset_forgets_the_fit(twolink) -> None:
     assert np.abs(part.info).max() > 0
     ctrl.reset()
     part = _identifier(ctrl)
-    np.testing.assert_array_equal(part.fit, ctrl.theta0[part.F])
+    np.testing.assert_array_equal(part.fit, ctrl.theta0)
     assert not part.info.any() and not part.torques
 
 

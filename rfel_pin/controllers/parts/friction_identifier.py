@@ -1,5 +1,5 @@
-"""The friction identifier: the friction columns fitted to the torque the rest of the model
-leaves unexplained, and the weights' friction columns pulled towards that fit."""
+"""The friction identifier: the whole model fitted by least squares to the torque the motors
+applied, and the weights' friction columns pulled towards the fit's friction."""
 
 from __future__ import annotations
 
@@ -17,50 +17,58 @@ from .base import Part, Point
 if TYPE_CHECKING:
     from ..robust import RobustFEL
 
-#: The smallest information of a friction direction, relative to the mean of all of them,
-#: that the fit follows: a direction excited less keeps ``theta0``'s value (a numerical guard,
-#: far below any direction the trajectory moves).
+#: The smallest information of a direction of the parameters, relative to the mean of all of
+#: them, that the fit follows: a direction excited less keeps ``theta0``'s value (a numerical
+#: guard, far below any direction the trajectory moves).
 RIDGE = 1e-6
 #: A filter's memory in time constants: a sample weighs ``exp(-3) = 5 %`` after it.
 MEMORY = 3.0
 
 
 class FrictionIdentifier(Part):
-    """Fits the basis's friction columns (its ``"viscous"`` and ``"coulomb"`` groups, ``F``)
-    by least squares to the torque the rigid columns ``R`` leave unexplained, then pulls the
-    weights' friction columns towards the fit after (20)'s step::
+    """Fits all the basis's weights by least squares to the torque the motors applied, then
+    pulls the weights' friction columns (the basis's ``"viscous"`` and ``"coulomb"`` groups,
+    ``F``) towards the fit's after (20)'s step::
 
-        a_k   = (v_k - v_k-1) / dt                                 [rad/s^2] (nv,)
-        z_k   = tau_applied - Y_R(q, v, a) theta0_R                [N m]     (nv,)
-        W_k  += h (Y_F(q, v, a) - W_k),  z_f += h (z_k - z_f)      h = 1 - exp(-lam_f dt)
-        theta_F_fit = argmin  sum_k dt ||W_k x - z_f,k||^2  (+ a ridge towards theta0_F)
-        theta_hat  -= dt sigma Gamma[:, F] Gamma_FF^-1 (theta_hat_F - theta_F_fit)
+        a_k   = (v_k - v_k-1) / dt,  v_m = (v_k + v_k-1) / 2,  q_m = q_k (+) (-t_v v_m)
+        W_k  += h (Y(q_m, v_m, a_k) - W_k),  u_k += h (tau_applied - u_k)
+        h     = 1 - exp(-lam_f dt)
+        theta_fit = argmin  sum_k dt ||W_k x - u_k||^2  (+ a ridge towards theta0)
+        theta_hat -= dt sigma Gamma[:, F] Gamma_FF^-1 (theta_hat_F - theta_fit_F)
 
-    ``Y = basis.classic(q, v, a)``, the full dynamics ``M a + C v + g + friction``; the
-    first-order filter at ``lam_f`` is applied to both sides, so the differenced velocity's
-    noise reaches the fit through the filter only.  ``tau_applied`` is the torque the motors
-    applied over the interval the acceleration ``a_k`` is the mean of: on a declared loop
-    (:class:`~rfel_pin.loop.Loop`) the command of ``1 + round(torque_delay / dt) +
-    round((measurement_delay + velocity_lag) / dt)`` periods before; on an undeclared loop
-    that of the period before, as on the exact loop.  Periods whose torque may have been
-    clipped (a saturated report, the loop's delay and the filter's memory after it) are left
-    out of the fit.  ``lam_f`` and ``sigma`` are both the budget's adaptation frequency
-    ``kappa / 3`` (:func:`~rfel_pin.loop.loop_bandwidths`): the model may change no faster
-    than (20) is allowed to.
+    ``Y = basis.classic(q, v, a)`` is the full dynamics ``M a + C v + g + friction`` (nv, p).
+    It is evaluated at the period's midpoint, where the mean acceleration ``a_k`` is
+    second-order accurate: ``t_v = dt / 2`` plus the declared ``velocity_lag``, so that the
+    position is taken as late as the velocity estimate.  The first-order filter at ``lam_f``
+    acts on both sides, so the differenced velocity's noise reaches the fit through the
+    filter only.
+
+    ``tau_applied`` is the torque the motors applied over the interval ``a_k`` is the mean
+    of.  On a declared loop (:class:`~rfel_pin.loop.Loop`) it is the command of ``1 +
+    round(torque_delay / dt) + round((measurement_delay + velocity_lag) / dt)`` periods
+    before; on an undeclared loop that of the period before, as on the exact loop.  Periods
+    whose torque may have been clipped (a saturated report, then the loop's delay and the
+    filter's memory) are left out of the fit.
+
+    ``lam_f`` and ``sigma`` are both the budget's adaptation frequency ``kappa / 3``
+    (:func:`~rfel_pin.loop.loop_bandwidths`): the model may change no faster than (20) is
+    allowed to.  Only the friction columns are pulled.  The rigid columns learn through (20)
+    at the rate the default ``Gamma`` is sized for; they are fitted here so that their error
+    does not bias the friction's.
 
     Why: a plant's friction at ``v_r`` damps the loop of ``s`` (``M sdot = -(K_D + B) s + Y
     theta_tilde``), which slows (20)'s learning of it by ``(K_D + B) / K_D`` (docs/math.md
-    §10.4); the fit reaches the friction through the torque instead, at a rate set by the
+    §10.4).  The fit reaches the friction through the torque instead, at a rate set by the
     excitation, not by the plant's damping.
 
     Proof: with ``V``'s term ``1/2 theta_tilde^T Gamma^-1 theta_tilde``, the pull adds
-    ``-sigma theta_tilde_F^T Gamma_FF^-1 (theta_tilde_F - (theta_F - theta_F_fit))`` to
+    ``-sigma theta_tilde_F^T Gamma_FF^-1 (theta_tilde_F - (theta_F - theta_fit_F))`` to
     ``Vdot`` (22)-(27), ``<= -sigma/2 ||theta_tilde_F||^2 + sigma/2 ||theta_F -
-    theta_F_fit||^2`` in the norm of ``Gamma_FF^-1``: the errors are uniformly ultimately
-    bounded in a set of the size of the fit's error, and converge with the fit.  The fit is
-    exact (its error is zero) when the rigid columns' weights are exact, the plant's friction
-    lies in the basis's columns and the loop is declared as it is; otherwise it is biased by
-    the rigid model's error projected on the friction columns.  Off: leave it out.
+    theta_fit_F||^2`` in the norm of ``Gamma_FF^-1``.  So the errors are uniformly
+    ultimately bounded in a set of the size of the fit's error, and converge with the fit.
+    The fit is exact when the plant lies in the basis's span, the path excites the friction
+    columns apart from the rest, and the loop is declared as it is.  A disturbance, or a
+    friction outside the columns, biases it by its projection on them.  Off: leave it out.
     """
 
     def build(self, ctrl: RobustFEL) -> None:
@@ -73,15 +81,14 @@ class FrictionIdentifier(Part):
                 f"columns) or leave the part out"
             )
         self.F = np.asarray(friction, dtype=np.intp)  # the friction columns
-        self.R = np.setdiff1d(np.arange(ctrl.basis.p), self.F)  # the rigid columns
 
     def reset(self, ctrl: RobustFEL) -> None:
-        k, n = len(self.F), ctrl.robot.nv
-        self.W = np.zeros((n, k))  # the filtered friction columns [N m per weight]
-        self.z = np.zeros(n)  # the filtered unexplained torque [N m]
-        self.info = np.zeros((k, k))  # sum dt W^T W
-        self.moment = np.zeros(k)  # sum dt W^T z
-        self.fit = ctrl.theta0[self.F].copy()  # theta_F_fit
+        p, n = ctrl.basis.p, ctrl.robot.nv
+        self.W = np.zeros((n, p))  # the filtered regressor [N m per weight]
+        self.u = np.zeros(n)  # the filtered applied torque [N m]
+        self.info = np.zeros((p, p))  # sum dt W^T W
+        self.moment = np.zeros(p)  # sum dt W^T u
+        self.fit = ctrl.theta0.copy()  # theta_fit
         self.v_last: FloatArray | None = None
         self.torques: deque[FloatArray] = deque()
         self.skip = 0  # periods still left out of the fit
@@ -100,6 +107,8 @@ class FrictionIdentifier(Part):
                 (loop.measurement_delay + loop.velocity_lag) / dt
             )
         self.late = 1 + late  # the applied torque's age in periods
+        # how much older than the position the midpoint velocity is [s]
+        self.lag = 0.5 * dt + (loop.velocity_lag if ctrl.loop_declared else 0.0)
         self.memory = self.late + 1 + math.ceil(MEMORY / (rate * dt))  # periods [-]
         Gamma, F = ctrl.Gamma, self.F
         if isinstance(Gamma, float):
@@ -118,24 +127,26 @@ class FrictionIdentifier(Part):
 
     def _sample(self, ctrl: RobustFEL, x: Point, v_last: FloatArray, applied: FloatArray) -> None:
         """One period of the filtered regression and the fit."""
-        a = (x.v - v_last) / ctrl.dt  # (nv,) [rad/s^2], the mean over the period
-        Y = ctrl.basis.classic(x.q, x.v, a)  # (nv, p): M a + C v + g + friction
-        z = applied - Y[:, self.R] @ ctrl.theta0[self.R]  # (nv,) [N m]
-        self.W += self.h * (Y[:, self.F] - self.W)
-        self.z += self.h * (z - self.z)
+        dt = ctrl.dt
+        a = (x.v - v_last) / dt  # (nv,) [rad/s^2], the mean over the period
+        v_mid = 0.5 * (x.v + v_last)  # (nv,) [rad/s], at the period's midpoint
+        q_mid = ctrl.robot.integrate(x.q, -self.lag * v_mid)  # (nq,), as late as v_mid
+        Y = ctrl.basis.classic(q_mid, v_mid, a)  # (nv, p): M a + C v + g + friction
+        self.W += self.h * (Y - self.W)
+        self.u += self.h * (applied - self.u)
         if self.skip:
             return
-        self.info += ctrl.dt * (self.W.T @ self.W)
-        self.moment += ctrl.dt * (self.W.T @ self.z)
-        mean = float(np.trace(self.info)) / len(self.F)
+        self.info += dt * (self.W.T @ self.W)
+        self.moment += dt * (self.W.T @ self.u)
+        p = len(self.moment)
+        mean = float(np.trace(self.info)) / p
         if mean > 0.0:
-            ridge = RIDGE * mean  # towards theta0's friction
-            prior = ctrl.theta0[self.F]
-            lhs = self.info + ridge * np.eye(len(self.F))
-            self.fit = np.linalg.solve(lhs, self.moment + ridge * prior)
+            ridge = RIDGE * mean  # towards theta0
+            lhs = self.info + ridge * np.eye(p)
+            self.fit = np.linalg.solve(lhs, self.moment + ridge * ctrl.theta0)
 
     def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
-        gap = theta[self.F] - self.fit  # (k,)
+        gap = theta[self.F] - self.fit[self.F]  # (k,)
         step = ctrl.dt * self.sigma
         if self.pull is None:
             out = theta.copy()
