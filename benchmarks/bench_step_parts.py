@@ -47,7 +47,14 @@ from typing import Any
 import rfel_pin
 from rfel_pin.controllers import RobustFEL
 from rfel_pin.controllers import robust as robust_module
-from rfel_pin.controllers.parts import DEFAULT_PARTS, HOOKS, Part, implements, without
+from rfel_pin.controllers.parts import (
+    DEFAULT_PARTS,
+    HOOKS,
+    FrictionIdentifier,
+    Part,
+    implements,
+    without,
+)
 from rfel_pin.simulation import paper_scenario, recording, robustness_scenario, simulate
 from rfel_pin.simulation.divergence import DivergenceLimits
 from rfel_pin.trajectories import CircleTrajectory
@@ -197,7 +204,11 @@ def step_by_hook(name: str, runs: int, duration: float) -> Rows:
 
 def variants() -> list[tuple[str, tuple[Part, ...]]]:
     """The parts compared by :func:`part_costs`, by label."""
-    out = [("DEFAULT_PARTS", DEFAULT_PARTS), ("parts=() (Theorem 1 as stated)", ())]
+    out = [
+        ("DEFAULT_PARTS", DEFAULT_PARTS),
+        ("parts=() (Theorem 1 as stated)", ()),
+        ("with FrictionIdentifier (not a default)", (*DEFAULT_PARTS, FrictionIdentifier())),
+    ]
     return out + [
         (f"without {type(p).__name__}", without(DEFAULT_PARTS, type(p))) for p in DEFAULT_PARTS
     ]

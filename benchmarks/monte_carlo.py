@@ -44,7 +44,7 @@ from joblib import Parallel, delayed
 
 from rfel_pin import Robot, load_robot
 from rfel_pin.controllers import make_controller
-from rfel_pin.controllers.parts import DEFAULT_PARTS, SaturationFreeze, replace
+from rfel_pin.controllers.parts import DEFAULT_PARTS, FrictionIdentifier, SaturationFreeze, replace
 from rfel_pin.simulation import Scenario, paper_scenario, robustness_scenario, simulate
 from rfel_pin.trajectories import CircleTrajectory
 
@@ -114,14 +114,21 @@ def run_one(
     duration: float,
     max_offset: float = 0.1,
     saturation_relax: float | None = None,
+    identify_friction: bool = False,
 ) -> dict[str, Any]:
-    """One simulation of one draw with one controller; a plain dict for the JSON file."""
+    """One simulation of one draw with one controller (RobustFEL with ``FrictionIdentifier``
+    added to its parts when ``identify_friction``); a plain dict for the JSON file."""
     robot, trajectory = _setup(robot_name)
     d = draw(seed, robot.nv, max_offset)
     scenario = scenario_of(robot_name, d, duration)
     options: dict[str, Any] = {}
-    if saturation_relax is not None and controller == "robust_fel":
-        options["parts"] = replace(DEFAULT_PARTS, SaturationFreeze(relax=saturation_relax))
+    if controller == "robust_fel":
+        parts = DEFAULT_PARTS
+        if saturation_relax is not None:
+            parts = replace(parts, SaturationFreeze(relax=saturation_relax))
+        if identify_friction:
+            parts = (*parts, FrictionIdentifier())
+        options["parts"] = parts
     ctrl = make_controller(controller, robot, dt=scenario.dt, **options)
     if saturation_relax is not None and controller != "robust_fel":
         ctrl.saturation_relax = saturation_relax
@@ -215,6 +222,11 @@ def main(argv: list[str] | None = None) -> int:
         "the other learning controllers' saturation_relax (default: the library's; 0: pure "
         "freeze)",
     )
+    parser.add_argument(
+        "--identify-friction",
+        action="store_true",
+        help="RobustFEL with FrictionIdentifier added to its default parts (not a default)",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="write every run and the summary to this file")
     args = parser.parse_args(argv)
@@ -222,7 +234,15 @@ def main(argv: list[str] | None = None) -> int:
     controllers = [c for c in args.controllers.split(",") if c]
     seeds = range(args.first_seed, args.first_seed + args.draws)
     tasks = [
-        (args.robot, s, c, args.duration, args.max_offset, args.saturation_relax)
+        (
+            args.robot,
+            s,
+            c,
+            args.duration,
+            args.max_offset,
+            args.saturation_relax,
+            args.identify_friction,
+        )  # fmt: skip
         for s in seeds
         for c in controllers
     ]

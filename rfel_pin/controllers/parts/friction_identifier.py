@@ -50,11 +50,21 @@ class FrictionIdentifier(Part):
     whose torque may have been clipped (a saturated report, then the loop's delay and the
     filter's memory) are left out of the fit.
 
-    ``lam_f`` and ``sigma`` are both the budget's adaptation frequency ``kappa / 3``
+    ``sigma`` is the budget's adaptation frequency ``kappa / 3``
     (:func:`~rfel_pin.loop.loop_bandwidths`): the model may change no faster than (20) is
-    allowed to.  Only the friction columns are pulled.  The rigid columns learn through (20)
-    at the rate the default ``Gamma`` is sized for; they are fitted here so that their error
-    does not bias the friction's.
+    allowed to.  ``lam_f`` is the reference's own frequency ``omega_d = sqrt(sum ||a_d||^2 /
+    sum ||v_d||^2)`` over the run so far (a circle's angular rate), at most ``sigma``.  Both
+    sides pass through the filter, so it biases nothing; what it sets is the noise.  The
+    measured velocity's noise ``n`` reaches ``W`` through ``a_k`` as ``lam_f (n - H[n]) ~
+    lam_f n``, of power ``lam_f^2``; the reference's acceleration at ``omega_d`` passes whole
+    above ``omega_d`` and as ``(lam_f / omega_d)^2`` of its power below.  So the signal to
+    noise ratio is flat below ``omega_d`` and falls as ``lam_f^-2`` above: ``omega_d`` is the
+    fastest filter at the best ratio, and noise in a regressor biases least squares (errors
+    in variables) by that ratio.
+
+    Only the friction columns are pulled.  The rigid columns learn through (20) at the rate
+    the default ``Gamma`` is sized for; they are fitted here so that their error does not bias
+    the friction's.
 
     Why: a plant's friction at ``v_r`` damps the loop of ``s`` (``M sdot = -(K_D + B) s + Y
     theta_tilde``), which slows (20)'s learning of it by ``(K_D + B) / K_D`` (docs/math.md
@@ -90,6 +100,8 @@ class FrictionIdentifier(Part):
         self.moment = np.zeros(p)  # sum dt W^T u
         self.fit = ctrl.theta0.copy()  # theta_fit
         self.v_last: FloatArray | None = None
+        self.speed = 0.0  # sum of ||v_d||^2 [rad^2/s^2]
+        self.accel = 0.0  # sum of ||a_d||^2 [rad^2/s^4]
         self.torques: deque[FloatArray] = deque()
         self.skip = 0  # periods still left out of the fit
 
@@ -98,9 +110,7 @@ class FrictionIdentifier(Part):
 
     def derive(self, ctrl: RobustFEL) -> None:
         dt, loop = ctrl.dt, ctrl.loop
-        rate = loop_bandwidths(loop, dt).adaptation  # kappa / 3 [1/s]
-        self.sigma = rate  # the pull's rate [1/s]
-        self.h = 1.0 - math.exp(-rate * dt)  # the filter's step
+        self.sigma = loop_bandwidths(loop, dt).adaptation  # the pull's rate, kappa / 3 [1/s]
         late = 0
         if ctrl.loop_declared:
             late = round(loop.torque_delay / dt) + round(
@@ -109,7 +119,6 @@ class FrictionIdentifier(Part):
         self.late = 1 + late  # the applied torque's age in periods
         # how much older than the position the midpoint velocity is [s]
         self.lag = 0.5 * dt + (loop.velocity_lag if ctrl.loop_declared else 0.0)
-        self.memory = self.late + 1 + math.ceil(MEMORY / (rate * dt))  # periods [-]
         Gamma, F = ctrl.Gamma, self.F
         if isinstance(Gamma, float):
             self.pull = None  # Gamma[:, F] Gamma_FF^-1 selects the friction columns
@@ -125,15 +134,25 @@ class FrictionIdentifier(Part):
         self.v_last = x.v.copy()
         self.skip = max(self.skip - 1, 0)
 
+    def bandwidth(self) -> float:
+        """``lam_f`` [1/s]: the reference's own frequency ``sqrt(sum ||a_d||^2 / sum
+        ||v_d||^2)`` over the run so far, at most the pull's rate ``sigma``."""
+        if self.speed <= 0.0:
+            return self.sigma
+        return min(math.sqrt(self.accel / self.speed), self.sigma)
+
     def _sample(self, ctrl: RobustFEL, x: Point, v_last: FloatArray, applied: FloatArray) -> None:
         """One period of the filtered regression and the fit."""
         dt = ctrl.dt
+        self.speed += float(x.v_d @ x.v_d)
+        self.accel += float(x.a_d @ x.a_d)
+        h = 1.0 - math.exp(-self.bandwidth() * dt)  # the filter's step
         a = (x.v - v_last) / dt  # (nv,) [rad/s^2], the mean over the period
         v_mid = 0.5 * (x.v + v_last)  # (nv,) [rad/s], at the period's midpoint
         q_mid = ctrl.robot.integrate(x.q, -self.lag * v_mid)  # (nq,), as late as v_mid
         Y = ctrl.basis.classic(q_mid, v_mid, a)  # (nv, p): M a + C v + g + friction
-        self.W += self.h * (Y - self.W)
-        self.u += self.h * (applied - self.u)
+        self.W += h * (Y - self.W)
+        self.u += h * (applied - self.u)
         if self.skip:
             return
         self.info += dt * (self.W.T @ self.W)
@@ -155,8 +174,9 @@ class FrictionIdentifier(Part):
         return theta - step * (self.pull @ gap)
 
     def saturation(self, ctrl: RobustFEL, saturated: bool) -> None:
-        if saturated:
-            self.skip = self.memory
+        if saturated:  # the clipped torque's age, then the filter's memory [periods]
+            memory = math.ceil(MEMORY / (self.bandwidth() * ctrl.dt))
+            self.skip = self.late + 1 + memory
 
     def options(self) -> dict[str, Any]:
         return {}
