@@ -74,6 +74,7 @@ GAINS = "tests/test_gains.py"
 GUARD = "tests/test_mutation_guards.py"
 STRESS = "tests/test_urdf_stress.py"
 LOOP_CONTROL = "tests/test_loop_control.py"
+FI = "tests/test_friction_identifier.py"
 ROBUST = "rfel_pin/controllers/robust.py"
 TERMS = "rfel_pin/controllers/robust_terms.py"
 LEARNING = "rfel_pin/controllers/learning.py"
@@ -175,6 +176,41 @@ MUTANTS: tuple[Mutant, ...] = (
         (r"if not ctrl\.loop_declared or ",),
         "if ",
         ("tests/test_matched_lag.py::test_an_exact_or_an_assumed_loop_is_not_matched",),
+    ),
+    M(
+        "FrictionIdentifier pairs each motion with the torque one period too late",
+        f"{PARTS}/friction_identifier.py",
+        (r"self\.late = 1 \+ late",),
+        "self.late = late",
+        (f"{FI}::test_fits_the_plants_friction_on_the_exact_loop",),
+    ),
+    M(
+        "FrictionIdentifier's regressor at the period's end instead of its midpoint",
+        f"{PARTS}/friction_identifier.py",
+        (r"Y = ctrl\.basis\.classic\(q_mid, v_mid, a\)",),
+        "Y = ctrl.basis.classic(x.q, x.v, a)",
+        (f"{FI}::test_fits_the_plants_friction_on_the_exact_loop",),
+    ),
+    M(
+        "FrictionIdentifier's pull ignores Gamma's coupling to the friction columns",
+        f"{PARTS}/friction_identifier.py",
+        (r"if self\.pull is None:",),
+        "if True:",
+        (f"{FI}::test_the_pull_lowers_the_weights_energy_as_the_proof_says",),
+    ),
+    M(
+        "FrictionIdentifier's regression filter at kappa/3, not the reference's frequency",
+        f"{PARTS}/friction_identifier.py",
+        (r"return min\(math\.sqrt\(self\.accel / self\.speed\), self\.sigma\)",),
+        "return self.sigma",
+        (f"{FI}::test_it_tracks_the_delay_grid_within_computed_torque_over_3",),
+    ),
+    M(
+        "FrictionIdentifier fits through a saturation",
+        f"{PARTS}/friction_identifier.py",
+        (r"            self\.skip = self\.late \+ 1 \+ memory",),
+        "            pass",
+        (f"{FI}::test_a_saturation_leaves_the_next_periods_out_of_the_fit",),
     ),
     # ---- filtered error and reference signals (10)
     M(

@@ -164,9 +164,8 @@ def test_a_basis_without_friction_columns_is_a_typed_error(twolink) -> None:
 def test_it_tracks_the_delay_grid_within_computed_torque_over_3(arm: str, loop: tuple) -> None:
     """Two loops of the delay grid (dt [s], torque delay [periods], filter [Hz]): RobustFEL
     with the part added tracks below computed torque's error / 3, its torque moving at most
-    2x PD's per step.  On the SO-101 the defaults miss (0.57x); on the Kinova a filter at
-    the budget's kappa / 3 instead of the reference's frequency let the noise bias the fit
-    (1.36x)."""
+    2x PD's per step.  On the SO-101 the defaults miss; on the Kinova a filter at the
+    budget's kappa / 3 instead of the reference's frequency lets the noise bias the fit."""
     grid = script("delay_grid")
     ct = grid.run(arm, *loop, "computed_torque", gains="derived")
     pd = grid.run(arm, *loop, "pd", gains="derived")
