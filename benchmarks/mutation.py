@@ -206,6 +206,13 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{FI}::test_it_tracks_the_delay_grid_within_computed_torque_over_3",),
     ),
     M(
+        "FrictionIdentifier's fit without the noise's ridge",
+        f"{PARTS}/friction_identifier.py",
+        (r"ridge = self\.noise \+ RIDGE \* mean",),
+        "ridge = 0.0 * self.noise + RIDGE * mean",
+        (f"{FI}::test_it_tracks_the_delay_grid_within_computed_torque_over_3",),
+    ),
+    M(
         "FrictionIdentifier fits through a saturation",
         f"{PARTS}/friction_identifier.py",
         (r"            self\.skip = self\.late \+ 1 \+ memory",),

@@ -1,12 +1,13 @@
 """The FrictionIdentifier part: its fit against the plant's own friction, the alignment with
 the declared torque delay, the proof's decrease of the weights' energy written here, the
-periods a saturation leaves out, and the SO-101 loop it closes."""
+periods a saturation leaves out, the delay grid's loops it closes, and the documents' figures."""
 
 from __future__ import annotations
 
 import math
 import warnings
 from collections import deque
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -159,13 +160,15 @@ def test_a_basis_without_friction_columns_is_a_typed_error(twolink) -> None:
     [
         ("so101", (0.002, 4, 20.0)),  # the defaults' worst loop: friction-dominated, slow
         ("kinova", (0.001, 0, 200.0)),  # a wide filter: the velocity's noise in the regressor
+        ("xarm7", (0.001, 0, 200.0)),  # the same noise along directions the path barely moves
     ],
 )
 def test_it_tracks_the_delay_grid_within_computed_torque_over_3(arm: str, loop: tuple) -> None:
     """Two loops of the delay grid (dt [s], torque delay [periods], filter [Hz]): RobustFEL
     with the part added tracks below computed torque's error / 3, its torque moving at most
     2x PD's per step.  On the SO-101 the defaults miss; on the Kinova a filter at the
-    budget's kappa / 3 instead of the reference's frequency lets the noise bias the fit."""
+    budget's kappa / 3 instead of the reference's frequency lets the noise bias the fit, and
+    on the xArm 7 a fit without the noise's ridge."""
     grid = script("delay_grid")
     ct = grid.run(arm, *loop, "computed_torque", gains="derived")
     pd = grid.run(arm, *loop, "pd", gains="derived")
@@ -173,3 +176,71 @@ def test_it_tracks_the_delay_grid_within_computed_torque_over_3(arm: str, loop: 
     assert rfel.diverged is None
     assert rfel.rms <= ct.rms / 3.0
     assert rfel.tv <= 2.0 * pd.tv
+
+
+REPO = Path(__file__).resolve().parents[1]
+RESULTS = REPO / "benchmarks" / "results"
+
+
+def _grid_loops() -> dict[tuple, dict]:
+    """The declared grid with the part added, by loop: {controller: cell}."""
+    grid = script("delay_grid")
+    by_loop: dict[tuple, dict] = {}
+    for half in "ab":
+        text = (RESULTS / f"delay_grid_friction_identifier_{half}.md").read_text(encoding="utf-8")
+        for c in grid.parse(text):
+            by_loop.setdefault((c.arm, c.dt, c.delay, c.cutoff), {})[c.controller] = c
+    return by_loop
+
+
+def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
+    """docs/sensing.md §9 quotes the grid files of ``--norm friction`` and the friction
+    table of the SO-101's five loops."""
+    doc = " ".join((REPO / "docs" / "sensing.md").read_text(encoding="utf-8").split())
+    loops = _grid_loops()
+    assert len(loops) == 300
+    ratios = [c["robust_fel"].rms / c["computed_torque"].rms for c in loops.values()]
+    motion = [c["robust_fel"].tv / c["pd"].tv for c in loops.values()]
+    diverged = sum(c["robust_fel"].diverged is not None for c in loops.values())
+    within = sum(r <= 1 / 3 for r in ratios)
+    assert (
+        f"diverges on {diverged} of the 300 loops, tracks {within} within computed torque's "
+        f"error / 3 (median ratio {np.median(ratios):.2f}, 90th percentile "
+        f"{np.percentile(ratios, 90):.2f}, largest {max(ratios):.2f}) and moves its torque at "
+        f"most {max(motion):.2f} times PD's per step"
+    ) in doc
+    rows = [
+        [c.strip() for c in line.strip().strip("|").split("|")]
+        for line in (RESULTS / "friction_learning_identifier.md").read_text().splitlines()
+        if line.startswith("| 1 ") or line.startswith("| 2 ")
+    ]
+    assert len(rows) == 5
+    ratio = [float(r[3]) for r in rows]
+    learned = [100 * float(x) for r in rows for x in r[4].split()[:4]]
+    assert (
+        f"at {min(ratio):.2f}x to {max(ratio):.2f}x computed torque's error, having learned "
+        f"{min(learned):.0f} to {max(learned):.0f} % of the viscous friction"
+    ) in doc
+
+
+def test_a_fresh_run_gives_the_exact_loop_table() -> None:
+    """benchmarks/results/friction_identifier.md's first row (the paper's ideal scenario,
+    both variants) from a fresh run, and the step times docs/math.md §9.20 quotes."""
+    bench = script("friction_identifier")
+    text = (RESULTS / "friction_identifier.md").read_text(encoding="utf-8")
+    row = next(line for line in text.splitlines() if line.startswith("| paper-ideal |"))
+    cols = [c.strip() for c in row.strip("|").split("|")]
+    label, arm, scenario = bench.scenarios()[0]
+    assert (label, arm) == (cols[0], cols[1])
+    for parts, rms in zip(bench.VARIANTS.values(), (cols[2], cols[3]), strict=True):
+        assert f"{bench.tracking(arm, scenario, parts)[0]:.4f}" == rms
+    steps = {
+        line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")[1:]]
+        for line in text.splitlines()
+        if line.startswith("| twolink | ") or line.startswith("| panda | ")
+    }
+    doc = " ".join((REPO / "docs" / "math.md").read_text(encoding="utf-8").split())
+    assert (
+        f"the step goes from {steps['twolink'][0]} to {steps['twolink'][1]} µs on the two-link "
+        f"arm and from {steps['panda'][0]} to {steps['panda'][1]} µs on the Panda"
+    ) in doc

@@ -33,7 +33,8 @@ class FrictionIdentifier(Part):
         a_k   = (v_k - v_k-1) / dt,  v_m = (v_k + v_k-1) / 2,  q_m = q_k (+) (-t_v v_m)
         W_k  += h (Y(q_m, v_m, a_k) - W_k),  u_k += h (tau_applied - u_k)
         h     = 1 - exp(-lam_f dt)
-        theta_fit = argmin  sum_k dt ||W_k x - u_k||^2  (+ a ridge towards theta0)
+        theta_fit = argmin  sum_k dt ||W_k x - u_k||^2 + ||x - theta0||^2_diag(r)
+        r_j  = sum_k dt 1/2 ||W_k[:, j] - W_k-1[:, j]||^2  (+ a numerical guard)
         theta_hat -= dt sigma Gamma[:, F] Gamma_FF^-1 (theta_hat_F - theta_fit_F)
 
     ``Y = basis.classic(q, v, a)`` is the full dynamics ``M a + C v + g + friction`` (nv, p).
@@ -61,6 +62,12 @@ class FrictionIdentifier(Part):
     noise ratio is flat below ``omega_d`` and falls as ``lam_f^-2`` above: ``omega_d`` is the
     fastest filter at the best ratio, and noise in a regressor biases least squares (errors
     in variables) by that ratio.
+
+    The ridge ``r`` is the noise that has entered each column of ``W``.  That noise is white
+    in ``W`` (the ``lam_f n`` above), while the motion moves ``W`` by ``h (Y - W)`` per
+    period, far less: half the mean square of ``W``'s change per period is the noise's power.
+    A direction of the parameters that the noise has excited as much as the motion is then
+    held at ``theta0`` instead of fitted to the noise.
 
     Only the friction columns are pulled.  The rigid columns learn through (20) at the rate
     the default ``Gamma`` is sized for; they are fitted here so that their error does not bias
@@ -98,6 +105,7 @@ class FrictionIdentifier(Part):
         self.u = np.zeros(n)  # the filtered applied torque [N m]
         self.info = np.zeros((p, p))  # sum dt W^T W
         self.moment = np.zeros(p)  # sum dt W^T u
+        self.noise = np.zeros(p)  # sum dt of each column's noise power in W
         self.fit = ctrl.theta0.copy()  # theta_fit
         self.v_last: FloatArray | None = None
         self.speed = 0.0  # sum of ||v_d||^2 [rad^2/s^2]
@@ -151,17 +159,19 @@ class FrictionIdentifier(Part):
         v_mid = 0.5 * (x.v + v_last)  # (nv,) [rad/s], at the period's midpoint
         q_mid = ctrl.robot.integrate(x.q, -self.lag * v_mid)  # (nq,), as late as v_mid
         Y = ctrl.basis.classic(q_mid, v_mid, a)  # (nv, p): M a + C v + g + friction
-        self.W += h * (Y - self.W)
+        change = h * (Y - self.W)  # (nv, p)
+        self.W += change
         self.u += h * (applied - self.u)
         if self.skip:
             return
         self.info += dt * (self.W.T @ self.W)
         self.moment += dt * (self.W.T @ self.u)
+        self.noise += dt * 0.5 * (change * change).sum(axis=0)
         p = len(self.moment)
         mean = float(np.trace(self.info)) / p
         if mean > 0.0:
-            ridge = RIDGE * mean  # towards theta0
-            lhs = self.info + ridge * np.eye(p)
+            ridge = self.noise + RIDGE * mean  # (p,), towards theta0
+            lhs = self.info + np.diag(ridge)
             self.fit = np.linalg.solve(lhs, self.moment + ridge * ctrl.theta0)
 
     def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
