@@ -4,6 +4,7 @@ periods a saturation leaves out, the delay grid's loops it closes, and the docum
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from collections import deque
@@ -221,6 +222,17 @@ def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
         f"at {min(ratio):.2f}x to {max(ratio):.2f}x computed torque's error, having learned "
         f"{min(learned):.0f} to {max(learned):.0f} % of the viscous friction"
     ) in doc
+    median = {}
+    for name in ("twolink", "panda", "twolink_friction_identifier", "panda_friction_identifier"):
+        data = json.loads((RESULTS / f"monte_carlo_{name}.json").read_text(encoding="utf-8"))
+        (row,) = [r for r in data["summary"] if r["controller"] == "robust_fel"]
+        median[name] = row["median_mm"]
+    assert data["args"]["identify_friction"]
+    assert (
+        f"lowers the two-link arm's median error from {median['twolink']:.3f} to "
+        f"{median['twolink_friction_identifier']:.3f} mm and raises the Panda's from "
+        f"{median['panda']:.3f} to {median['panda_friction_identifier']:.3f} mm"
+    ) in doc
 
 
 def test_a_fresh_run_gives_the_exact_loop_table() -> None:
@@ -244,3 +256,7 @@ def test_a_fresh_run_gives_the_exact_loop_table() -> None:
         f"the step goes from {steps['twolink'][0]} to {steps['twolink'][1]} µs on the two-link "
         f"arm and from {steps['panda'][0]} to {steps['panda'][1]} µs on the Panda"
     ) in doc
+    readme = " ".join((REPO / "README.md").read_text(encoding="utf-8").split())
+    assert "for two to three times the step's time" in readme
+    for before, after in steps.values():
+        assert 2.0 <= float(after) / float(before) <= 3.0

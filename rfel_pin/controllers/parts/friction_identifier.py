@@ -69,9 +69,9 @@ class FrictionIdentifier(Part):
     A direction of the parameters that the noise has excited as much as the motion is then
     held at ``theta0`` instead of fitted to the noise.
 
-    Only the friction columns are pulled.  The rigid columns learn through (20) at the rate
-    the default ``Gamma`` is sized for; they are fitted here so that their error does not bias
-    the friction's.
+    Only the friction columns are pulled.  The rigid columns start from the URDF's values and
+    learn through (20); they are fitted here so that their error does not bias the
+    friction's.
 
     Why: a plant's friction at ``v_r`` damps the loop of ``s`` (``M sdot = -(K_D + B) s + Y
     theta_tilde``), which slows (20)'s learning of it by ``(K_D + B) / K_D`` (docs/math.md
@@ -184,7 +184,7 @@ class FrictionIdentifier(Part):
         return theta - step * (self.pull @ gap)
 
     def saturation(self, ctrl: RobustFEL, saturated: bool) -> None:
-        if saturated:  # the clipped torque's age, then the filter's memory [periods]
+        if saturated and ctrl.started:  # the clipped torque's age, the filter's memory
             memory = math.ceil(MEMORY / (self.bandwidth() * ctrl.dt))
             self.skip = self.late + 1 + memory
 
