@@ -76,13 +76,14 @@ def test_the_declared_torque_delay_aligns_the_fit(twolink) -> None:
     _track(declared, 3.0, delay=3)
     part = _identifier(declared)
     np.testing.assert_allclose(part.fit[part.F][: twolink.nv], B, rtol=5e-3)
+    aligned = np.abs(part.fit[part.F][: twolink.nv] - B).max()
     # the same loop declared without its delay pairs each torque with the wrong motion
     undeclared = _controller(twolink, torque_periods=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the loop may also be told it is worse than declared
         _track(undeclared, 3.0, delay=3)
     part = _identifier(undeclared)
-    assert np.abs(part.fit[part.F][: twolink.nv] - B).max() > 0.05 * B
+    assert np.abs(part.fit[part.F][: twolink.nv] - B).max() > 10.0 * aligned
 
 
 @pytest.mark.parametrize("coupled", [True, False])
@@ -102,6 +103,7 @@ def test_the_pull_lowers_the_weights_energy_as_the_proof_says(twolink, coupled: 
     part = _identifier(ctrl)
     theta_true = rng.normal(size=p)
     part.fit = theta_true.copy()
+    part.spread = np.zeros(len(part.F))  # the fit exact and certain
     theta = theta_true + rng.normal(size=p)
     after = part.weights(ctrl, theta, 0.0, 0.0)
     Gamma = np.eye(p) * ctrl.Gamma if np.isscalar(ctrl.Gamma) else ctrl.Gamma
@@ -116,6 +118,27 @@ def test_the_pull_lowers_the_weights_energy_as_the_proof_says(twolink, coupled: 
     expected = -(h - 0.5 * h * h) * float(tt_F @ np.linalg.solve(Gamma_FF, tt_F))
     assert expected < 0.0
     assert energy(after) - energy(theta) == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_pull_stops_at_the_fits_standard_error(twolink) -> None:
+    """A gap within ``e_F`` of the fit is left alone; a larger one is pulled towards the
+    interval's edge, ``theta_F -= dt sigma sign(g) (|g| - e_F)`` for a scalar ``Gamma``."""
+    ctrl = _controller(twolink)
+    ctrl.Gamma = 0.5
+    _track(ctrl, 0.002)
+    part = _identifier(ctrl)
+    k = len(part.F)
+    part.fit = np.zeros(ctrl.basis.p)
+    part.spread = np.full(k, 0.1)
+    theta = np.zeros(ctrl.basis.p)
+    gaps = np.linspace(-0.3, 0.3, k)
+    theta[part.F] = gaps
+    after = part.weights(ctrl, theta, 0.0, 0.0)
+    h = DT * loop_bandwidths(ctrl.loop, DT).adaptation
+    beyond = np.where(np.abs(gaps) > 0.1, np.sign(gaps) * (np.abs(gaps) - 0.1), 0.0)
+    np.testing.assert_allclose(after[part.F], gaps - h * beyond, rtol=1e-12, atol=1e-15)
+    rest = np.setdiff1d(np.arange(ctrl.basis.p), part.F)
+    np.testing.assert_array_equal(after[rest], theta[rest])
 
 
 def test_a_saturation_leaves_the_next_periods_out_of_the_fit(twolink) -> None:
@@ -162,14 +185,16 @@ def test_a_basis_without_friction_columns_is_a_typed_error(twolink) -> None:
         ("so101", (0.002, 4, 20.0)),  # the defaults' worst loop: friction-dominated, slow
         ("kinova", (0.001, 0, 200.0)),  # a wide filter: the velocity's noise in the regressor
         ("xarm7", (0.001, 0, 200.0)),  # the same noise along directions the path barely moves
+        ("ur10", (0.002, 0, 20.0)),  # a friction the path does not separate from the rest
     ],
 )
 def test_it_tracks_the_delay_grid_within_computed_torque_over_3(arm: str, loop: tuple) -> None:
     """Two loops of the delay grid (dt [s], torque delay [periods], filter [Hz]): RobustFEL
     with the part added tracks below computed torque's error / 3, its torque moving at most
     2x PD's per step.  On the SO-101 the defaults miss; on the Kinova a filter at the
-    budget's kappa / 3 instead of the reference's frequency lets the noise bias the fit, and
-    on the xArm 7 a fit without the noise's ridge."""
+    budget's kappa / 3 instead of the reference's frequency lets the noise bias the fit, on
+    the xArm 7 a fit without the noise's ridge, and on the UR10 a pull past the fit's
+    standard error."""
     grid = script("delay_grid")
     ct = grid.run(arm, *loop, "computed_torque", gains="derived")
     pd = grid.run(arm, *loop, "pd", gains="derived")

@@ -35,7 +35,9 @@ class FrictionIdentifier(Part):
         h     = 1 - exp(-lam_f dt)
         theta_fit = argmin  sum_k dt ||W_k x - u_k||^2 + ||x - theta0||^2_diag(r)
         r_j  = sum_k dt 1/2 ||W_k[:, j] - W_k-1[:, j]||^2  (+ a numerical guard)
-        theta_hat -= dt sigma Gamma[:, F] Gamma_FF^-1 (theta_hat_F - theta_fit_F)
+        e_F  = sqrt(2 s^2 / lam_f  diag((info + diag(r))^-1)_F),  info = sum_k dt W_k^T W_k
+        g    = theta_hat_F - theta_fit_F,   g <- sign(g) max(|g| - e_F, 0)
+        theta_hat -= dt sigma Gamma[:, F] Gamma_FF^-1 g
 
     ``Y = basis.classic(q, v, a)`` is the full dynamics ``M a + C v + g + friction`` (nv, p).
     It is evaluated at the period's midpoint, where the mean acceleration ``a_k`` is
@@ -69,6 +71,13 @@ class FrictionIdentifier(Part):
     A direction of the parameters that the noise has excited as much as the motion is then
     held at ``theta0`` instead of fitted to the noise.
 
+    ``e_F`` is the fit's standard error on the friction columns, ``s^2`` the residual's mean
+    power per joint ``sum_k dt ||u_k - W_k theta_fit||^2 / (nv sum_k dt)``.  The filtered
+    residual is correlated over ``1 / lam_f``, so its integral against ``W`` has the variance
+    ``(2 s^2 / lam_f) info``, and the fit's covariance is ``2 s^2 / lam_f`` times ``info^-1``.
+    The pull goes to the nearest point of the fit's one-standard-error interval, so a column
+    the path does not separate from the rest (a large ``e_F``) is left to (20).
+
     Only the friction columns are pulled.  The rigid columns start from the URDF's values and
     learn through (20); they are fitted here so that their error does not bias the
     friction's.
@@ -78,11 +87,13 @@ class FrictionIdentifier(Part):
     §10.4).  The fit reaches the friction through the torque instead, at a rate set by the
     excitation, not by the plant's damping.
 
-    Proof: with ``V``'s term ``1/2 theta_tilde^T Gamma^-1 theta_tilde``, the pull adds
-    ``-sigma theta_tilde_F^T Gamma_FF^-1 (theta_tilde_F - (theta_F - theta_fit_F))`` to
-    ``Vdot`` (22)-(27), ``<= -sigma/2 ||theta_tilde_F||^2 + sigma/2 ||theta_F -
-    theta_fit_F||^2`` in the norm of ``Gamma_FF^-1``.  So the errors are uniformly
-    ultimately bounded in a set of the size of the fit's error, and converge with the fit.
+    Proof: the pull moves ``theta_hat_F`` towards a target ``t`` within ``e_F`` of the fit.
+    With ``V``'s term ``1/2 theta_tilde^T Gamma^-1 theta_tilde`` it adds ``-sigma
+    theta_tilde_F^T Gamma_FF^-1 (theta_tilde_F - (theta_F - t))`` to ``Vdot`` (22)-(27),
+    ``<= -sigma/2 ||theta_tilde_F||^2 + sigma/2 ||theta_F - t||^2`` in the norm of
+    ``Gamma_FF^-1`` (where the gap is inside the interval nothing is added).  So the errors
+    are uniformly ultimately bounded in a set of the size of the fit's error plus ``e_F``,
+    and converge with the fit as ``e_F`` falls.
     The fit is exact when the plant lies in the basis's span, the path excites the friction
     columns apart from the rest, and the loop is declared as it is.  A disturbance, or a
     friction outside the columns, biases it by its projection on them.  Off: leave it out.
@@ -106,6 +117,9 @@ class FrictionIdentifier(Part):
         self.info = np.zeros((p, p))  # sum dt W^T W
         self.moment = np.zeros(p)  # sum dt W^T u
         self.noise = np.zeros(p)  # sum dt of each column's noise power in W
+        self.power = 0.0  # sum dt ||u||^2 [N^2 m^2 s]
+        self.time = 0.0  # sum dt [s]
+        self.spread = np.full(len(self.F), np.inf)  # e_F, the fit's standard errors
         self.fit = ctrl.theta0.copy()  # theta_fit
         self.v_last: FloatArray | None = None
         self.speed = 0.0  # sum of ||v_d||^2 [rad^2/s^2]
@@ -167,15 +181,23 @@ class FrictionIdentifier(Part):
         self.info += dt * (self.W.T @ self.W)
         self.moment += dt * (self.W.T @ self.u)
         self.noise += dt * 0.5 * (change * change).sum(axis=0)
+        self.power += dt * float(self.u @ self.u)
+        self.time += dt
         p = len(self.moment)
         mean = float(np.trace(self.info)) / p
         if mean > 0.0:
             ridge = self.noise + RIDGE * mean  # (p,), towards theta0
-            lhs = self.info + np.diag(ridge)
-            self.fit = np.linalg.solve(lhs, self.moment + ridge * ctrl.theta0)
+            inverse = np.linalg.inv(self.info + np.diag(ridge))  # (p, p)
+            fit = inverse @ (self.moment + ridge * ctrl.theta0)
+            # the residual's power, sum dt ||u - W fit||^2, from the sums
+            left = self.power - 2.0 * fit @ self.moment + fit @ self.info @ fit
+            s2 = max(left, 0.0) / (len(self.u) * self.time)  # [N^2 m^2] per joint
+            self.spread = np.sqrt(2.0 * s2 / self.bandwidth() * np.diag(inverse)[self.F])
+            self.fit = fit
 
     def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
         gap = theta[self.F] - self.fit[self.F]  # (k,)
+        gap = np.sign(gap) * np.maximum(np.abs(gap) - self.spread, 0.0)  # beyond e_F
         step = ctrl.dt * self.sigma
         if self.pull is None:
             out = theta.copy()
