@@ -213,6 +213,13 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{FI}::test_it_tracks_the_delay_grid_within_computed_torque_over_3",),
     ),
     M(
+        "FrictionIdentifier pulls past the fit's standard error",
+        f"{PARTS}/friction_identifier.py",
+        (r"gap = np\.sign\(gap\) \* np\.maximum\(np\.abs\(gap\) - self\.spread, 0\.0\)",),
+        "gap = gap",
+        (f"{FI}::test_the_pull_stops_at_the_fits_standard_error",),
+    ),
+    M(
         "FrictionIdentifier fits through a saturation",
         f"{PARTS}/friction_identifier.py",
         (r"            self\.skip = self\.late \+ 1 \+ memory",),

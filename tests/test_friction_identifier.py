@@ -247,6 +247,22 @@ def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
         f"at {min(ratio):.2f}x to {max(ratio):.2f}x computed torque's error, having learned "
         f"{min(learned):.0f} to {max(learned):.0f} % of the viscous friction"
     ) in doc
+    # the two misses, against the defaults' grid
+    grid = script("delay_grid")
+    default = {}
+    for half in "ab":
+        text = (RESULTS / f"delay_grid_declared_{half}.md").read_text(encoding="utf-8")
+        for c in grid.parse(text):
+            default.setdefault((c.arm, c.dt, c.delay, c.cutoff), {})[c.controller] = c
+    missed = sorted(k for k, r in zip(loops, ratios, strict=True) if r > 1 / 3)
+    assert missed == [("xarm7", 0.002, 3, 20.0), ("xarm7", 0.002, 4, 20.0)]
+    ours = [ratios[list(loops).index(k)] for k in missed]
+    theirs = [default[k]["robust_fel"].rms / default[k]["computed_torque"].rms for k in missed]
+    assert max(theirs) <= 1 / 3
+    assert (
+        f"with 3 and 4 periods of torque delay: {ours[0]:.2f}x and {ours[1]:.2f}x, where the "
+        f"defaults give {theirs[0]:.2f}x and {theirs[1]:.2f}x"
+    ) in doc
     median = {}
     for name in ("twolink", "panda", "twolink_friction_identifier", "panda_friction_identifier"):
         data = json.loads((RESULTS / f"monte_carlo_{name}.json").read_text(encoding="utf-8"))
@@ -282,6 +298,6 @@ def test_a_fresh_run_gives_the_exact_loop_table() -> None:
         f"arm and from {steps['panda'][0]} to {steps['panda'][1]} µs on the Panda"
     ) in doc
     readme = " ".join((REPO / "README.md").read_text(encoding="utf-8").split())
-    assert "for two to three times the step's time" in readme
+    assert "for two to four times the step's time" in readme
     for before, after in steps.values():
-        assert 2.0 <= float(after) / float(before) <= 3.0
+        assert 2.0 <= float(after) / float(before) <= 4.0

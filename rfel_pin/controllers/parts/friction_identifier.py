@@ -187,12 +187,18 @@ class FrictionIdentifier(Part):
         mean = float(np.trace(self.info)) / p
         if mean > 0.0:
             ridge = self.noise + RIDGE * mean  # (p,), towards theta0
-            inverse = np.linalg.inv(self.info + np.diag(ridge))  # (p, p)
-            fit = inverse @ (self.moment + ridge * ctrl.theta0)
+            # one factorization: the fit, and the friction columns of the inverse
+            k = len(self.F)
+            sides = np.zeros((p, 1 + k))
+            sides[:, 0] = self.moment + ridge * ctrl.theta0
+            sides[self.F, 1 + np.arange(k)] = 1.0
+            solved = np.linalg.solve(self.info + np.diag(ridge), sides)  # (p, 1 + k)
+            fit = solved[:, 0]
+            variance = solved[self.F, 1 + np.arange(k)]  # diag((info + diag r)^-1)_F
             # the residual's power, sum dt ||u - W fit||^2, from the sums
             left = self.power - 2.0 * fit @ self.moment + fit @ self.info @ fit
             s2 = max(left, 0.0) / (len(self.u) * self.time)  # [N^2 m^2] per joint
-            self.spread = np.sqrt(2.0 * s2 / self.bandwidth() * np.diag(inverse)[self.F])
+            self.spread = np.sqrt(2.0 * s2 / self.bandwidth() * variance)
             self.fit = fit
 
     def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
