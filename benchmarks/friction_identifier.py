@@ -10,9 +10,10 @@ Runs (``simulate`` with exact sensors, RobustFEL's defaults otherwise):
   Panda.
 
 Figures: the Cartesian RMS error over the last period of the circle [mm] and the total torque
-variation [N m], as the paper table reports them; and the median wall time of
-``RobustFEL.step`` [us] over ``--steps`` steps along the circle (exact tracking, after 200
-warm-up steps; on a shared machine, compare figures of one run).
+variation [N m], as the paper table reports them; and the wall time of ``RobustFEL.step`` [us]:
+each run's median over ``--steps`` steps along the circle (exact tracking, after 200 warm-up
+steps), ``--runs`` runs with the two variants alternating, reported as the median of the runs
+and their range (on a shared machine, compare figures of one run).
 
 Usage::
 
@@ -23,6 +24,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -78,7 +80,7 @@ def step_time(arm: str, parts: Any, steps: int) -> float:
     return 1e6 * float(np.median(times[200:]))
 
 
-def report(steps: int) -> str:
+def report(steps: int, runs: int) -> str:
     rows = [
         "| scenario | arm | RMS [mm], DEFAULT_PARTS | RMS [mm], + FrictionIdentifier | "
         "torque TV [N m], DEFAULT_PARTS | torque TV [N m], + FrictionIdentifier |",
@@ -88,11 +90,16 @@ def report(steps: int) -> str:
         (r0, tv0), (r1, tv1) = (tracking(arm, scenario, p) for p in VARIANTS.values())
         rows.append(f"| {label} | {arm} | {r0:.4f} | {r1:.4f} | {tv0:.1f} | {tv1:.1f} |")
         print(rows[-1], flush=True)
-    rows += ["", "| arm | step [us], DEFAULT_PARTS | step [us], + FrictionIdentifier |"]
-    rows.append("|---|---|---|")
+    rows += [
+        "",
+        f"| arm | step [us], DEFAULT_PARTS, median (min-max) of {runs} runs | "
+        f"step [us], + FrictionIdentifier, median (min-max) of {runs} runs |",
+        "|---|---|---|",
+    ]
     for arm in ("twolink", "panda"):
-        t0, t1 = (step_time(arm, p, steps) for p in VARIANTS.values())
-        rows.append(f"| {arm} | {t0:.0f} | {t1:.0f} |")
+        times = [[step_time(arm, p, steps) for p in VARIANTS.values()] for _ in range(runs)]
+        cells = [f"{np.median(t):.0f} ({min(t):.0f}-{max(t):.0f})" for t in np.array(times).T]
+        rows.append(f"| {arm} | {' | '.join(cells)} |")
         print(rows[-1], flush=True)
     return "\n".join(rows)
 
@@ -100,13 +107,16 @@ def report(steps: int) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=3000, help="timed steps per figure")
+    parser.add_argument("--runs", type=int, default=7, help="timed runs per figure")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
-    if args.steps <= 0:
-        parser.error(f"--steps must be > 0; got {args.steps}")
-    text = report(args.steps)
+    if args.steps <= 0 or args.runs <= 0:
+        parser.error(f"--steps and --runs must be > 0; got {args.steps}, {args.runs}")
+    text = report(args.steps, args.runs)
     if args.out:
-        command = "python benchmarks/friction_identifier.py " + " ".join(argv or sys.argv[1:])
+        threads = os.environ.get("OPENBLAS_NUM_THREADS")
+        env = f"OPENBLAS_NUM_THREADS={threads} " if threads else ""
+        command = f"{env}python benchmarks/friction_identifier.py " + " ".join(argv or sys.argv[1:])
         args.out.write_text(f"Made by `{command}`.\n\n{text}\n", encoding="utf-8")
     print(text)
     return 0

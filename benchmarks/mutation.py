@@ -203,7 +203,7 @@ MUTANTS: tuple[Mutant, ...] = (
         f"{PARTS}/friction_identifier.py",
         (r"return min\(math\.sqrt\(self\.accel / self\.speed\), self\.sigma\)",),
         "return self.sigma",
-        (f"{FI}::test_it_tracks_the_delay_grid_within_computed_torque_over_3",),
+        (f"{FI}::test_the_filter_runs_at_the_references_frequency",),
     ),
     M(
         "FrictionIdentifier's fit without the noise's ridge",
@@ -213,11 +213,18 @@ MUTANTS: tuple[Mutant, ...] = (
         (f"{FI}::test_it_tracks_the_delay_grid_within_computed_torque_over_3",),
     ),
     M(
-        "FrictionIdentifier pulls past the fit's standard error",
+        "FrictionIdentifier pulls past the fit's error bound",
         f"{PARTS}/friction_identifier.py",
         (r"gap = np\.sign\(gap\) \* np\.maximum\(np\.abs\(gap\) - self\.spread, 0\.0\)",),
         "gap = gap",
-        (f"{FI}::test_the_pull_stops_at_the_fits_standard_error",),
+        (f"{FI}::test_the_pull_stops_at_the_fits_error_bound",),
+    ),
+    M(
+        "FrictionIdentifier's error bound assumes a white residual",
+        f"{PARTS}/friction_identifier.py",
+        (r"self\.spread = np\.sqrt\(left \* variance\)",),
+        "self.spread = np.sqrt(2.0 * left / (len(self.u) * 3.0) / self.bandwidth() * variance)",
+        (f"{FI}::test_the_error_bound_holds_under_a_constant_disturbance",),
     ),
     M(
         "FrictionIdentifier fits through a saturation",

@@ -34,11 +34,13 @@ def _identifier(ctrl: RobustFEL) -> FrictionIdentifier:
     return part
 
 
-def _track(ctrl: RobustFEL, duration: float, delay: int = 0, saturate_at: int = -1) -> None:
+def _track(
+    ctrl: RobustFEL, duration: float, delay: int = 0, saturate_at: int = -1, disturbance=None
+) -> None:
     """The paper's circle in a loop of exact sensors whose torque is applied ``delay`` periods
     late; at step ``saturate_at`` the controller is told the torque clipped."""
     robot = ctrl.robot
-    plant = Plant(robot, friction_v=B)
+    plant = Plant(robot, friction_v=B, disturbance=disturbance)
     traj = CircleTrajectory.paper(robot)
     q, _, _ = traj.sample(0.0)
     q, v = np.array(q, dtype=float), np.zeros(robot.nv)
@@ -86,6 +88,30 @@ def test_the_declared_torque_delay_aligns_the_fit(twolink) -> None:
     assert np.abs(part.fit[part.F][: twolink.nv] - B).max() > 10.0 * aligned
 
 
+def test_the_error_bound_holds_under_a_constant_disturbance(twolink) -> None:
+    """A constant torque outside the basis, correlated over the whole run, biases the fit;
+    the bias stays within ``e_F``, the bound of Cauchy-Schwarz (a white-noise standard error,
+    ``sqrt(2 / (lam_f nv T))`` times smaller here, does not hold it)."""
+    ctrl = _controller(twolink)
+    _track(ctrl, 3.0, disturbance=lambda t: np.array([0.5, 0.5]))  # [N m]
+    part = _identifier(ctrl)
+    error = np.abs(part.fit[part.F] - np.r_[np.full(twolink.nv, B), np.zeros(twolink.nv)])
+    assert error.max() > 1e-3  # the disturbance does bias the fit
+    assert (error <= part.spread).all(), (error, part.spread)
+
+
+def test_the_filter_runs_at_the_references_frequency(twolink) -> None:
+    """``lam_f = sqrt(sum ||a_d||^2 / sum ||v_d||^2)`` over the samples fitted so far."""
+    ctrl = _controller(twolink)
+    _track(ctrl, 1.0)
+    part = _identifier(ctrl)
+    traj = CircleTrajectory.paper(twolink)
+    samples = [traj.sample(k * DT) for k in range(1, 1000)]  # the first has no velocity pair
+    omega = math.sqrt(sum(a @ a for _, _, a in samples) / sum(v @ v for _, v, _ in samples))
+    assert omega < 0.5 * part.sigma  # the budget's bound does not bind here
+    assert part.bandwidth() == pytest.approx(omega, rel=1e-9)
+
+
 @pytest.mark.parametrize("coupled", [True, False])
 def test_the_pull_lowers_the_weights_energy_as_the_proof_says(twolink, coupled: bool) -> None:
     """With the fit exact, one pull step changes ``E = 1/2 theta_tilde^T Gamma^-1
@@ -120,7 +146,7 @@ def test_the_pull_lowers_the_weights_energy_as_the_proof_says(twolink, coupled: 
     assert energy(after) - energy(theta) == pytest.approx(expected, rel=1e-9)
 
 
-def test_the_pull_stops_at_the_fits_standard_error(twolink) -> None:
+def test_the_pull_stops_at_the_fits_error_bound(twolink) -> None:
     """A gap within ``e_F`` of the fit is left alone; a larger one is pulled towards the
     interval's edge, ``theta_F -= dt sigma sign(g) (|g| - e_F)`` for a scalar ``Gamma``."""
     ctrl = _controller(twolink)
@@ -184,17 +210,16 @@ def test_a_basis_without_friction_columns_is_a_typed_error(twolink) -> None:
     [
         ("so101", (0.002, 4, 20.0)),  # the defaults' worst loop: friction-dominated, slow
         ("kinova", (0.001, 0, 200.0)),  # a wide filter: the velocity's noise in the regressor
-        ("xarm7", (0.001, 0, 200.0)),  # the same noise along directions the path barely moves
+        ("ur10", (0.001, 0, 200.0)),  # the same noise: without its ridge the fit follows it
         ("ur10", (0.002, 0, 20.0)),  # a friction the path does not separate from the rest
     ],
 )
 def test_it_tracks_the_delay_grid_within_computed_torque_over_3(arm: str, loop: tuple) -> None:
-    """Two loops of the delay grid (dt [s], torque delay [periods], filter [Hz]): RobustFEL
+    """Four loops of the delay grid (dt [s], torque delay [periods], filter [Hz]): RobustFEL
     with the part added tracks below computed torque's error / 3, its torque moving at most
-    2x PD's per step.  On the SO-101 the defaults miss; on the Kinova a filter at the
-    budget's kappa / 3 instead of the reference's frequency lets the noise bias the fit, on
-    the xArm 7 a fit without the noise's ridge, and on the UR10 a pull past the fit's
-    standard error."""
+    2x PD's per step.  On the SO-101 the defaults miss; behind the 200 Hz filter the
+    velocity's noise enters the regressor, and on the UR10 a fit without the noise's ridge
+    follows it past that bound."""
     grid = script("delay_grid")
     ct = grid.run(arm, *loop, "computed_torque", gains="derived")
     pd = grid.run(arm, *loop, "pd", gains="derived")
@@ -247,21 +272,30 @@ def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
         f"at {min(ratio):.2f}x to {max(ratio):.2f}x computed torque's error, having learned "
         f"{min(learned):.0f} to {max(learned):.0f} % of the viscous friction"
     ) in doc
-    # the two misses, against the defaults' grid
+    # against the defaults' grid: how often, and by how much, the part does worse
     grid = script("delay_grid")
     default = {}
     for half in "ab":
         text = (RESULTS / f"delay_grid_declared_{half}.md").read_text(encoding="utf-8")
         for c in grid.parse(text):
             default.setdefault((c.arm, c.dt, c.delay, c.cutoff), {})[c.controller] = c
-    missed = sorted(k for k, r in zip(loops, ratios, strict=True) if r > 1 / 3)
-    assert missed == [("xarm7", 0.002, 3, 20.0), ("xarm7", 0.002, 4, 20.0)]
-    ours = [ratios[list(loops).index(k)] for k in missed]
-    theirs = [default[k]["robust_fel"].rms / default[k]["computed_torque"].rms for k in missed]
-    assert max(theirs) <= 1 / 3
+    assert default.keys() == loops.keys()
+    versus = {k: loops[k]["robust_fel"].rms / default[k]["robust_fel"].rms for k in loops}
+    worse = [k for k, r in versus.items() if r > 1.0]
+    worst = max(worse, key=versus.__getitem__)
+    assert worst[0] == "twolink" and worst[3] == 20.0
+    # the README's sentence: every loop with the part, the defaults' misses counted
+    missed = sum(c["robust_fel"].rms > c["computed_torque"].rms / 3 for c in default.values())
+    readme = " ".join((REPO / "README.md").read_text(encoding="utf-8").split())
+    names = {5: "five"}
+    assert within == 300 and missed in names
     assert (
-        f"with 3 and 4 periods of torque delay: {ours[0]:.2f}x and {ours[1]:.2f}x, where the "
-        f"defaults give {theirs[0]:.2f}x and {theirs[1]:.2f}x"
+        f"holds computed torque's error / 3 on every loop of the delay grid, where the "
+        f"defaults miss {names[missed]}"
+    ) in readme
+    assert (
+        f"its error is above theirs on {len(worse)} of the 300 loops, by at most "
+        f"{versus[worst]:.2f}x (the two-link arm behind the 20 Hz filter)"
     ) in doc
     median = {}
     for name in ("twolink", "panda", "twolink_friction_identifier", "panda_friction_identifier"):
@@ -271,9 +305,11 @@ def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
     assert data["args"]["identify_friction"]
     assert (
         f"lowers the two-link arm's median error from {median['twolink']:.3f} to "
-        f"{median['twolink_friction_identifier']:.3f} mm and raises the Panda's from "
+        f"{median['twolink_friction_identifier']:.3f} mm and the Panda's from "
         f"{median['panda']:.3f} to {median['panda_friction_identifier']:.3f} mm"
     ) in doc
+    assert median["twolink_friction_identifier"] < median["twolink"]
+    assert median["panda_friction_identifier"] < median["panda"]
 
 
 def test_a_fresh_run_gives_the_exact_loop_table() -> None:
@@ -288,7 +324,7 @@ def test_a_fresh_run_gives_the_exact_loop_table() -> None:
     for parts, rms in zip(bench.VARIANTS.values(), (cols[2], cols[3]), strict=True):
         assert f"{bench.tracking(arm, scenario, parts)[0]:.4f}" == rms
     steps = {
-        line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")[1:]]
+        line.split("|")[1].strip(): [c.split()[0] for c in line.strip("|").split("|")[1:]]
         for line in text.splitlines()
         if line.startswith("| twolink | ") or line.startswith("| panda | ")
     }

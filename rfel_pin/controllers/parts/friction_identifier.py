@@ -35,7 +35,8 @@ class FrictionIdentifier(Part):
         h     = 1 - exp(-lam_f dt)
         theta_fit = argmin  sum_k dt ||W_k x - u_k||^2 + ||x - theta0||^2_diag(r)
         r_j  = sum_k dt 1/2 ||W_k[:, j] - W_k-1[:, j]||^2  (+ a numerical guard)
-        e_F  = sqrt(2 s^2 / lam_f  diag((info + diag(r))^-1)_F),  info = sum_k dt W_k^T W_k
+        e_F  = sqrt(diag(A^-1)_F  sum_k dt ||u_k - W_k theta_fit||^2),  A = info + diag(r)
+        info = sum_k dt W_k^T W_k
         g    = theta_hat_F - theta_fit_F,   g <- sign(g) max(|g| - e_F, 0)
         theta_hat -= dt sigma Gamma[:, F] Gamma_FF^-1 g
 
@@ -71,12 +72,20 @@ class FrictionIdentifier(Part):
     A direction of the parameters that the noise has excited as much as the motion is then
     held at ``theta0`` instead of fitted to the noise.
 
-    ``e_F`` is the fit's standard error on the friction columns, ``s^2`` the residual's mean
-    power per joint ``sum_k dt ||u_k - W_k theta_fit||^2 / (nv sum_k dt)``.  The filtered
-    residual is correlated over ``1 / lam_f``, so its integral against ``W`` has the variance
-    ``(2 s^2 / lam_f) info``, and the fit's covariance is ``2 s^2 / lam_f`` times ``info^-1``.
-    The pull goes to the nearest point of the fit's one-standard-error interval, so a column
-    the path does not separate from the rest (a large ``e_F``) is left to (20).
+    ``e_F`` bounds the error that a residual of the fit's size can cause in each friction
+    column, whatever the residual's spectrum.  A model error ``eps_k`` (what the columns do not
+    explain: noise, the loop's lag beyond the declared one, a disturbance) moves the fit by
+    ``A^-1 sum_k dt W_k^T eps_k``, and by Cauchy-Schwarz, since ``info <= A``::
+
+        |(A^-1 sum_k dt W_k^T eps_k)_j| <= sqrt((A^-1 info A^-1)_jj) ||eps||
+                                        <= sqrt((A^-1)_jj) ||eps||
+
+    with ``||eps||^2 = sum_k dt ||eps_k||^2``, for which the residual's energy stands (the part
+    of ``eps`` the columns can explain cannot be told from a change of the weights).  A white
+    residual moves the fit less, by about the square root of its correlation time over the
+    run's length; a slow one, correlated over the run, reaches the bound.  The pull goes to
+    the nearest point of the interval ``fit +- e_F``, so a column the path does not separate
+    from the rest (a large ``(A^-1)_jj``) is left to (20).
 
     Only the friction columns are pulled.  The rigid columns start from the URDF's values and
     learn through (20); they are fitted here so that their error does not bias the
@@ -118,8 +127,7 @@ class FrictionIdentifier(Part):
         self.moment = np.zeros(p)  # sum dt W^T u
         self.noise = np.zeros(p)  # sum dt of each column's noise power in W
         self.power = 0.0  # sum dt ||u||^2 [N^2 m^2 s]
-        self.time = 0.0  # sum dt [s]
-        self.spread = np.full(len(self.F), np.inf)  # e_F, the fit's standard errors
+        self.spread = np.full(len(self.F), np.inf)  # e_F, the fit's error bounds
         self.fit = ctrl.theta0.copy()  # theta_fit
         self.v_last: FloatArray | None = None
         self.speed = 0.0  # sum of ||v_d||^2 [rad^2/s^2]
@@ -182,7 +190,6 @@ class FrictionIdentifier(Part):
         self.moment += dt * (self.W.T @ self.u)
         self.noise += dt * 0.5 * (change * change).sum(axis=0)
         self.power += dt * float(self.u @ self.u)
-        self.time += dt
         p = len(self.moment)
         mean = float(np.trace(self.info)) / p
         if mean > 0.0:
@@ -195,10 +202,9 @@ class FrictionIdentifier(Part):
             solved = np.linalg.solve(self.info + np.diag(ridge), sides)  # (p, 1 + k)
             fit = solved[:, 0]
             variance = solved[self.F, 1 + np.arange(k)]  # diag((info + diag r)^-1)_F
-            # the residual's power, sum dt ||u - W fit||^2, from the sums
-            left = self.power - 2.0 * fit @ self.moment + fit @ self.info @ fit
-            s2 = max(left, 0.0) / (len(self.u) * self.time)  # [N^2 m^2] per joint
-            self.spread = np.sqrt(2.0 * s2 / self.bandwidth() * variance)
+            # the residual's energy, sum dt ||u - W fit||^2 [N^2 m^2 s], from the sums
+            left = max(self.power - 2.0 * fit @ self.moment + fit @ self.info @ fit, 0.0)
+            self.spread = np.sqrt(left * variance)  # e_F, the bound of any residual's error
             self.fit = fit
 
     def weights(self, ctrl: RobustFEL, theta: FloatArray, s_norm: float, band: float) -> FloatArray:
