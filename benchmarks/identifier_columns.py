@@ -9,8 +9,9 @@ the identity.
 
 Runs: :func:`~rfel_pin.simulation.robustness_scenario` on the two-link arm and the Panda
 (exact sensors, +-20 % inertial parameters, 10 s; the Cartesian RMS error over the last
-period [mm]), and loops of ``benchmarks/delay_grid.py`` (its loop, the loop declared; joint
-RMS over the last 2 s [rad]).
+period [mm]), loops of ``benchmarks/delay_grid.py`` (its loop, the loop declared; joint RMS
+over the last 2 s [rad]), and the first 50 draws of ``benchmarks/monte_carlo.py`` on each
+arm (the median, interquartile range and largest of the draws' last-period errors [mm]).
 
 Usage::
 
@@ -32,6 +33,8 @@ from rfel_pin.simulation.scenario import robustness_scenario
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import delay_grid  # noqa: E402
+import monte_carlo  # noqa: E402
+from joblib import Parallel, delayed  # noqa: E402
 
 
 class EveryColumn(FrictionIdentifier):
@@ -79,6 +82,16 @@ def loop(cell: Cell, parts: Any, controller: str = "robust_fel") -> float:
     return delay_grid.run(arm, dt, delay, cutoff, controller, gains="derived", norm="columns").rms
 
 
+def draws(arm: str, count: int, added: tuple[Any, ...]) -> list[float]:
+    """The Monte-Carlo draws ``0 .. count - 1`` of ``benchmarks/monte_carlo.py`` (6 s), with
+    these parts added to the defaults: each draw's last-period Cartesian RMS [mm]."""
+    rows = Parallel(n_jobs=2)(
+        delayed(monte_carlo.run_one)(arm, seed, "robust_fel", 6.0, added=added)
+        for seed in range(count)
+    )
+    return [row["rms_cart_last_mm"] for row in rows]
+
+
 def report() -> str:
     names = list(variants())
     rows = ["| run | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
@@ -92,6 +105,17 @@ def report() -> str:
         cells = [f"{v:.3e} ({v / ct:.2f}x CT)" for v in values]
         arm, dt, delay, cutoff = cell
         label = f"{arm}, {1e3 * dt:g} ms, {delay} periods, {cutoff:g} Hz [rad]"
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+        print(rows[-1], flush=True)
+    for arm, count in (("twolink", 50), ("panda", 50)):
+        added = {"DEFAULT_PARTS": (), "+ FrictionIdentifier": (FrictionIdentifier(),)}
+        added["+ EveryColumn"] = (EveryColumn(),)
+        cells = []
+        for parts in added.values():
+            mm = np.array(draws(arm, count, parts))
+            q1, q3 = np.percentile(mm, [25, 75])
+            cells.append(f"{np.median(mm):.3f} ({q1:.3f}-{q3:.3f}, max {mm.max():.3f})")
+        label = f"Monte Carlo, {arm}, draws 0-{count - 1}: median (IQR, max) [mm]"
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
         print(rows[-1], flush=True)
     return "\n".join(rows)

@@ -115,9 +115,11 @@ def run_one(
     max_offset: float = 0.1,
     saturation_relax: float | None = None,
     identify_friction: bool = False,
+    added: tuple[Any, ...] = (),
 ) -> dict[str, Any]:
     """One simulation of one draw with one controller (RobustFEL with ``FrictionIdentifier``
-    added to its parts when ``identify_friction``); a plain dict for the JSON file."""
+    added to its parts when ``identify_friction``, and the parts ``added``); a plain dict for
+    the JSON file."""
     robot, trajectory = _setup(robot_name)
     d = draw(seed, robot.nv, max_offset)
     scenario = scenario_of(robot_name, d, duration)
@@ -128,7 +130,7 @@ def run_one(
             parts = replace(parts, SaturationFreeze(relax=saturation_relax))
         if identify_friction:
             parts = (*parts, FrictionIdentifier())
-        options["parts"] = parts
+        options["parts"] = (*parts, *added)
     ctrl = make_controller(controller, robot, dt=scenario.dt, **options)
     if saturation_relax is not None and controller != "robust_fel":
         ctrl.saturation_relax = saturation_relax

@@ -297,19 +297,26 @@ def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
         f"its error is above theirs on {len(worse)} of the 300 loops, by at most "
         f"{versus[worst]:.2f}x (the two-link arm behind the 20 Hz filter)"
     ) in doc
-    median = {}
-    for name in ("twolink", "panda", "twolink_friction_identifier", "panda_friction_identifier"):
+    # the held-out Monte-Carlo draws of docs/robustness.md §6, the same seeds either way
+    median, seeds = {}, {}
+    for name in ("twolink_heldout", "panda_heldout", "twolink_friction_identifier",
+                 "panda_friction_identifier"):  # fmt: skip
         data = json.loads((RESULTS / f"monte_carlo_{name}.json").read_text(encoding="utf-8"))
         (row,) = [r for r in data["summary"] if r["controller"] == "robust_fel"]
         median[name] = row["median_mm"]
+        seeds[name] = (data["args"]["robot"], data["args"]["first_seed"], data["args"]["draws"])
     assert data["args"]["identify_friction"]
+    for arm in ("twolink", "panda"):
+        assert seeds[f"{arm}_heldout"] == seeds[f"{arm}_friction_identifier"]
+
+    def change(arm: str) -> str:
+        before, after = median[f"{arm}_heldout"], median[f"{arm}_friction_identifier"]
+        return f"from {before:.3f} to {after:.3f} mm"
+
     assert (
-        f"lowers the two-link arm's median error from {median['twolink']:.3f} to "
-        f"{median['twolink_friction_identifier']:.3f} mm and the Panda's from "
-        f"{median['panda']:.3f} to {median['panda_friction_identifier']:.3f} mm"
+        f"the two-link arm's median error goes {change('twolink')} and the Panda's "
+        f"{change('panda')}"
     ) in doc
-    assert median["twolink_friction_identifier"] < median["twolink"]
-    assert median["panda_friction_identifier"] < median["panda"]
 
 
 def test_a_fresh_run_gives_the_exact_loop_table() -> None:
