@@ -305,7 +305,7 @@ def test_the_sensing_prose_is_the_grid_with_the_part() -> None:
         (row,) = [r for r in data["summary"] if r["controller"] == "robust_fel"]
         median[name] = row["median_mm"]
         seeds[name] = (data["args"]["robot"], data["args"]["first_seed"], data["args"]["draws"])
-    assert data["args"]["identify_friction"]
+        assert data["args"].get("identify_friction", False) == name.endswith("identifier")
     for arm in ("twolink", "panda"):
         assert seeds[f"{arm}_heldout"] == seeds[f"{arm}_friction_identifier"]
 
