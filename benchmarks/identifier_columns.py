@@ -108,11 +108,10 @@ def report() -> str:
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
         print(rows[-1], flush=True)
     for arm, count in (("twolink", 50), ("panda", 50)):
-        added = {"DEFAULT_PARTS": (), "+ FrictionIdentifier": (FrictionIdentifier(),)}
-        added["+ EveryColumn"] = (EveryColumn(),)
         cells = []
-        for parts in added.values():
-            mm = np.array(draws(arm, count, parts))
+        for parts in variants().values():
+            added = tuple(parts[len(DEFAULT_PARTS) :])  # what each variant adds to the defaults
+            mm = np.array(draws(arm, count, added))
             q1, q3 = np.percentile(mm, [25, 75])
             cells.append(f"{np.median(mm):.3f} ({q1:.3f}-{q3:.3f}, max {mm.max():.3f})")
         label = f"Monte Carlo, {arm}, draws 0-{count - 1}: median (IQR, max) [mm]"
